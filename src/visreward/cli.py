@@ -1,0 +1,153 @@
+"""The ``visreward`` command. It imports everything; nothing imports it."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from visreward.errors import VisrewardError
+
+Handler = Callable[[argparse.Namespace], int]
+
+
+def _writable_target(path: str) -> Path:
+    """Fail before any long work if ``path`` cannot be written."""
+    p = Path(path)
+    parent = p.parent if str(p.parent) else Path(".")
+    if p.is_dir():
+        raise VisrewardError(f"output path {path!r} is a folder; give a file name")
+    if not parent.is_dir():
+        raise VisrewardError(f"output folder {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise VisrewardError(f"output folder {str(parent)!r} is not writable")
+    return p
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer (>= 1), got {v}")
+    return v
+
+
+def _nonneg_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {v}")
+    return v
+
+
+# -- tasks ------------------------------------------------------------------------------
+def _cmd_tasks(args: argparse.Namespace) -> int:
+    from visreward.tasks import TASKS
+
+    for name in TASKS:
+        t = TASKS.get(name)
+        cam = t.camera.name if t.camera else "2d"
+        print(f"{name:12s} {t.env_id:14s} success: {t.measure_name} < {t.threshold}  camera: {cam}")
+    return 0
+
+
+# -- demos ------------------------------------------------------------------------------
+def _cmd_demos_collect(args: argparse.Namespace) -> int:
+    from visreward.demos.collect import collect
+    from visreward.demos.dataset import save_dataset
+    from visreward.tasks import get_task
+
+    task = get_task(args.task, threshold=args.threshold)
+    out = _writable_target(args.out)
+    ds = collect(task, args.episodes, args.seed, random_episodes=args.random,
+                 noisy_episodes=args.noisy)
+    save_dataset(ds, out)
+    experts = [e for e in ds.episodes if e.kind == "expert"]
+    ok = sum(e.episode_success for e in experts)
+    frames = sum(len(e) for e in ds.episodes)
+    pos = sum(int(e.success.sum()) for e in ds.episodes)
+    print(f"wrote {out}: {len(ds.episodes)} episodes, {frames} frames "
+          f"({pos} labelled success), expert episode success {ok}/{len(experts)}")
+    return 0
+
+
+def _cmd_demos_show(args: argparse.Namespace) -> int:
+    from visreward.demos.dataset import load_dataset
+    from visreward.demos.show import write_contact_sheet
+
+    ds = load_dataset(args.path)
+    out = _writable_target(args.out or str(Path(args.path).with_suffix(".png")))
+    write_contact_sheet(ds, out, max_episodes=args.episodes, frames_per_episode=args.frames)
+    print(f"wrote {out}")
+    return 0
+
+
+def _cmd_demos_info(args: argparse.Namespace) -> int:
+    from visreward.demos.dataset import load_dataset
+
+    ds = load_dataset(args.path)
+    kinds: dict[str, int] = {}
+    for e in ds.episodes:
+        kinds[e.kind] = kinds.get(e.kind, 0) + 1
+    info = {"task": ds.task, "seed": ds.seed, "episodes": kinds,
+            "frames": sum(len(e) for e in ds.episodes), "image_shape": ds.image_shape,
+            "created_by": ds.created_by}
+    print(json.dumps(info, indent=2))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from visreward import __version__
+
+    p = argparse.ArgumentParser(prog="visreward", description=__doc__)
+    p.add_argument("--version", action="version", version=f"visreward {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("tasks", help="list the registered tasks")
+    s.set_defaults(func=_cmd_tasks)
+
+    demos = sub.add_parser("demos", help="collect and inspect demonstrations")
+    dsub = demos.add_subparsers(dest="demos_command", required=True)
+    c = dsub.add_parser("collect", help="record scripted-expert demonstrations to HDF5")
+    c.add_argument("--task", required=True)
+    c.add_argument("--episodes", type=_positive_int, default=10,
+                   help="expert episodes (paper: 10 for training, 10 for testing)")
+    c.add_argument("--seed", type=int, default=0,
+                   help="base seed; episode i uses seed+i (use e.g. 1000000 for a test set)")
+    c.add_argument("--random", type=_nonneg_int, default=0, help="extra random-action episodes")
+    c.add_argument("--noisy", type=_nonneg_int, default=0, help="extra noisy-expert episodes")
+    c.add_argument("--threshold", type=float, default=None, help="override the success threshold")
+    c.add_argument("--out", required=True, help="output .h5 file")
+    c.set_defaults(func=_cmd_demos_collect)
+    sh = dsub.add_parser("show", help="write a PNG contact sheet of a dataset")
+    sh.add_argument("path")
+    sh.add_argument("--out", default=None, help="PNG path (default: beside the dataset)")
+    sh.add_argument("--episodes", type=_positive_int, default=8)
+    sh.add_argument("--frames", type=_positive_int, default=10)
+    sh.set_defaults(func=_cmd_demos_show)
+    inf = dsub.add_parser("info", help="print a dataset's metadata")
+    inf.add_argument("path")
+    inf.set_defaults(func=_cmd_demos_info)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    func: Handler = args.func
+    try:
+        return func(args)
+    except VisrewardError as exc:
+        print(f"visreward: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

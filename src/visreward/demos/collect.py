@@ -1,0 +1,127 @@
+"""Recording demonstrations: scripted experts (and optional non-expert negatives).
+
+Every frame is rendered *after* its step, so it shows the state that the step produced and
+that the label describes (the authors' code rendered before the step: a one-step lag).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+from visreward.demos.dataset import DemoDataset, Episode
+from visreward.errors import ConfigError
+from visreward.provenance import provenance
+from visreward.tasks import Task, episode_length, episode_success
+from visreward.tasks.rendering import render_rgb
+
+TRAIN_SEED = 0
+"""Base seed of the paper-default training demonstrations (episode i uses seed + i)."""
+TEST_SEED = 1_000_000
+"""Base seed of the test demonstrations: disjoint from the training seeds."""
+NOISY_EXPERT_NOISE = 0.5
+"""Action-noise scale (fraction of the action range) of the noisy-expert negatives."""
+
+
+def _flat_obs(env: gym.Env, obs: Any) -> np.ndarray:
+    return np.asarray(gym.spaces.flatten(env.observation_space, obs), dtype=np.float64)
+
+
+def record_episode(
+    task: Task,
+    env: gym.Env,
+    seed: int,
+    kind: str = "expert",
+    policy: Callable[[gym.Env, Any], np.ndarray] | None = None,
+) -> Episode:
+    """Run one seeded episode of ``task`` in ``env`` and record it.
+
+    ``kind`` selects the policy: "expert", "noisy-expert" or "random"; ``policy`` (env, obs)
+    -> action overrides it (e.g. a trained agent).
+    """
+    obs, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    act = policy
+    if act is None and kind == "random":
+        def act(_e: gym.Env, _o: Any) -> np.ndarray:
+            return np.asarray(env.action_space.sample())
+    elif act is None:
+        if task.expert is None:
+            raise ConfigError(f"task {task.name!r} has no scripted expert; bring your own demos")
+        expert = task.expert()
+        if kind == "noisy-expert" and hasattr(expert, "noise"):
+            expert.noise = NOISY_EXPERT_NOISE
+        expert.reset(env.unwrapped, np.random.default_rng(seed))
+
+        def act(e: gym.Env, o: Any) -> np.ndarray:
+            return expert.act(e.unwrapped, o)
+
+    frames, measures, states, actions = [], [], [], []
+    for _ in range(task.episode_steps):
+        action = np.asarray(act(env, obs), dtype=np.float32)
+        obs, _r, terminated, truncated, _info = env.step(action)
+        frames.append(render_rgb(env))
+        measures.append(task.measure(env))
+        states.append(_flat_obs(env, obs))
+        actions.append(action)
+        if terminated:
+            raise RuntimeError(f"{task.env_id} terminated early; visreward tasks never do")
+    m = np.asarray(measures, dtype=np.float64)
+    t = len(m)
+    return Episode(
+        frames=np.stack(frames),
+        success=m < task.threshold,
+        progress=(np.arange(t, dtype=np.float32) / max(t - 1, 1)).astype(np.float32),
+        measures=m,
+        states=np.stack(states),
+        actions=np.stack(actions),
+        dense=np.array([task.dense_reward(x) for x in m], dtype=np.float32),
+        sparse=np.array([task.sparse_reward(x) for x in m], dtype=np.float32),
+        seed=int(seed),
+        kind=kind,
+        episode_success=episode_success(m, task.threshold),
+        episode_length=episode_length(m, task.threshold),
+    )
+
+
+def collect(
+    task: Task,
+    episodes: int,
+    seed: int = TRAIN_SEED,
+    *,
+    random_episodes: int = 0,
+    noisy_episodes: int = 0,
+    progress: bool = True,
+) -> DemoDataset:
+    """Record ``episodes`` expert episodes (seeds ``seed``, ``seed + 1``, ...), then the
+    optional negatives (random, noisy-expert), each marked with its kind."""
+    for name, n, low in (("episodes", episodes, 1), ("random_episodes", random_episodes, 0),
+                         ("noisy_episodes", noisy_episodes, 0)):
+        if not isinstance(n, int) or n < low:
+            raise ConfigError(f"{name} must be an integer >= {low}, got {n!r}")
+    plan = ([("expert", seed + i) for i in range(episodes)]
+            + [("noisy-expert", seed + episodes + i) for i in range(noisy_episodes)]
+            + [("random", seed + episodes + noisy_episodes + i) for i in range(random_episodes)])
+    env = task.make_env(render=True)
+    recorded = []
+    try:
+        bar = tqdm(plan, desc=f"demos {task.name}", unit="ep", disable=not progress)
+        for kind, s in bar:
+            ep = record_episode(task, env, s, kind)
+            recorded.append(ep)
+            ok = sum(e.episode_success for e in recorded if e.kind == "expert")
+            bar.set_postfix(expert_success=f"{ok}/{sum(e.kind == 'expert' for e in recorded)}")
+    finally:
+        env.close()
+    return DemoDataset(
+        episodes=tuple(recorded),
+        task=task.describe(),
+        seed=seed,
+        created_by=provenance(),
+        config={"episodes": episodes, "random_episodes": random_episodes,
+                "noisy_episodes": noisy_episodes, "noisy_noise": NOISY_EXPERT_NOISE},
+    )

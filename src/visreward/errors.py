@@ -1,0 +1,45 @@
+"""Errors raised for bad user input.
+
+Every error the user can cause derives from :class:`VisrewardError`, so a CLI or a
+caller can catch one type. ``assert`` is kept for internal invariants only.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+
+class VisrewardError(Exception):
+    """Base class of every error caused by bad input or a bad installation."""
+
+
+class UnknownNameError(VisrewardError, KeyError):
+    """A registry lookup failed; the message names the closest valid key."""
+
+    def __init__(self, kind: str, name: str, allowed: Iterable[str]) -> None:
+        allowed = sorted(allowed)
+        close = difflib.get_close_matches(name, allowed, n=1, cutoff=0.0)
+        hint = f" Did you mean {close[0]!r}?" if close else ""
+        self.kind, self.name, self.allowed = kind, name, allowed
+        msg = f"unknown {kind} {name!r}.{hint} Allowed: {', '.join(allowed)}."
+        super().__init__(msg)
+
+    def __str__(self) -> str:  # KeyError would otherwise repr() the message
+        return str(self.args[0])
+
+
+class ConfigError(VisrewardError, ValueError):
+    """A configuration value or file is malformed."""
+
+
+class DatasetError(VisrewardError):
+    """A demonstration file is missing, truncated, foreign or of another version."""
+
+
+class CheckpointError(VisrewardError):
+    """A classifier checkpoint is corrupt, foreign, or does not match its use."""
+
+
+class SetupError(VisrewardError):
+    """The installation cannot run visreward (e.g. an incompatible MuJoCo)."""

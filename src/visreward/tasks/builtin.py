@@ -1,0 +1,112 @@
+"""The four tasks of the paper: Pendulum, Reacher, Pusher and Fetch Reach.
+
+Cameras were chosen by measuring goal visibility with MuJoCo's segmentation rendering
+(``benchmarks/tasks_bench.py``): the defaults hide the target in a few percent of states
+(Reacher ~3 %, Fetch ~7 %) and Pusher's object often sits behind the arm, which the paper
+names as the cause of its worst visual-reward results.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from visreward.tasks.base import GoalMarker, Task
+from visreward.tasks.camera import IMAGE_SIZE, CameraSpec
+
+
+def _pendulum_measure(env: gym.Env) -> float:
+    theta = float(env.unwrapped.state[0])  # type: ignore[attr-defined]
+    return abs((theta + np.pi) % (2 * np.pi) - np.pi)
+
+
+def _pendulum_setup(env: gym.Env) -> None:
+    # Pendulum draws with pygame; setting the screen size before the first render gives
+    # native 160x160 frames with no resize.
+    env.unwrapped.screen_dim = IMAGE_SIZE  # type: ignore[attr-defined]
+
+
+def _body_xy(env: gym.Env, name: str) -> np.ndarray:
+    u: Any = env.unwrapped
+    return np.asarray(u.data.body(name).xpos[:2], dtype=np.float64)
+
+
+def _reacher_measure(env: gym.Env) -> float:
+    return float(np.linalg.norm(_body_xy(env, "fingertip") - _body_xy(env, "target")))
+
+
+def _pusher_measure(env: gym.Env) -> float:
+    # Planar distance: the object's centre sits ~5 cm above the goal disc, so a 3-D distance
+    # could never fall below the paper's 0.01 m.
+    return float(np.linalg.norm(_body_xy(env, "object") - _body_xy(env, "goal")))
+
+
+def _fetch_measure(env: gym.Env) -> float:
+    u: Any = env.unwrapped
+    grip = u._utils.get_site_xpos(u.model, u.data, "robot0:grip")
+    return float(np.linalg.norm(np.asarray(grip) - np.asarray(u.goal)))
+
+
+def _expert(name: str) -> Any:
+    def factory() -> Any:
+        from visreward.tasks.experts import EXPERTS
+
+        return EXPERTS[name]()
+
+    return factory
+
+
+REACHER_CAMERA = CameraSpec(
+    distance=0.62, azimuth=90.0, elevation=-90.0, lookat=(0.0, 0.0, 0.0), name="reacher-top"
+)
+PUSHER_CAMERA = CameraSpec(
+    distance=1.6, azimuth=180.0, elevation=-65.0, lookat=(0.1, -0.1, -0.3), name="pusher-steep"
+)
+FETCH_CAMERA = CameraSpec(
+    distance=1.3, azimuth=150.0, elevation=-40.0, lookat=(1.3, 0.75, 0.55), name="fetch-front"
+)
+
+BUILTIN_TASKS: tuple[Task, ...] = (
+    Task(
+        name="pendulum",
+        env_id="Pendulum-v1",
+        measure=_pendulum_measure,
+        threshold=0.15,
+        camera=None,
+        expert=_expert("pendulum"),
+        measure_name="|phi| [rad]",
+        setup=_pendulum_setup,
+    ),
+    Task(
+        name="reacher",
+        env_id="Reacher-v5",
+        measure=_reacher_measure,
+        threshold=0.01,
+        camera=REACHER_CAMERA,
+        expert=_expert("reacher"),
+        goal_markers=(GoalMarker("geom", "target"),),
+        measure_name="D_R [m]",
+    ),
+    Task(
+        name="pusher",
+        env_id="Pusher-v5",
+        measure=_pusher_measure,
+        threshold=0.01,
+        camera=PUSHER_CAMERA,
+        expert=_expert("pusher"),
+        goal_markers=(GoalMarker("body", "goal"), GoalMarker("body", "object")),
+        measure_name="D_P [m]",
+    ),
+    Task(
+        name="fetch-reach",
+        env_id="FetchReach-v4",
+        measure=_fetch_measure,
+        threshold=0.01,
+        camera=FETCH_CAMERA,
+        expert=_expert("fetch-reach"),
+        goal_markers=(GoalMarker("site", "target0"),),
+        measure_name="D_F [m]",
+    ),
+)

@@ -1,0 +1,108 @@
+"""Fast, correct headless rendering of Gymnasium MuJoCo envs.
+
+Three fixes over a plain ``env.render()``:
+
+* shadows and multisampling are switched off before the GL context exists (Pusher's shadow
+  map alone costs ~27 ms per 160x160 frame on a 2-core CPU; without it ~2 ms, near-identical);
+* the env's GL context is made current before every render: Gymnasium's offscreen viewer
+  does not, so with two MuJoCo envs alive in one process the first one renders into the
+  second one's context and returns wrong frames;
+* segmentation frames (object type and id per pixel) for measuring goal visibility.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def make_render_cheap(model: Any) -> None:
+    """Turn off light shadows and multisampling of a ``mujoco.MjModel`` (before first render)."""
+    model.light_castshadow[:] = 0
+    model.vis.quality.offsamples = 0
+
+
+def _offscreen_viewer(env: Any) -> Any:
+    renderer = env.unwrapped.mujoco_renderer
+    viewer = renderer._get_viewer("rgb_array")  # creates the context on first use
+    return viewer
+
+
+def render_rgb(env: Any) -> np.ndarray:
+    """Render one RGB frame (H, W, 3) uint8 of ``env`` (MuJoCo or not), context-safe."""
+    unwrapped = env.unwrapped
+    if hasattr(unwrapped, "mujoco_renderer"):
+        _offscreen_viewer(env).make_context_current()
+    frame = unwrapped.render()
+    if frame is None:
+        raise RuntimeError("env.render() returned None: create the env with render_mode='rgb_array'")
+    return np.ascontiguousarray(frame, dtype=np.uint8)
+
+
+def render_segmentation(env: Any) -> np.ndarray:
+    """Segmentation frame (H, W, 2) int32 of (object type, object id); -1 is background.
+
+    Gymnasium's own segmentation path overflows uint8 under NumPy 2, so this renders the
+    viewer's scene with MuJoCo's segment/id-colour flags and decodes the ids itself.
+    """
+    import mujoco
+
+    unwrapped = env.unwrapped
+    if hasattr(unwrapped, "_render_callback"):
+        unwrapped._render_callback()  # Fetch moves its target site here
+    v = _offscreen_viewer(env)
+    v.make_context_current()
+    mujoco.mjv_updateScene(
+        v.model, v.data, v.vopt, v.pert, v.cam, mujoco.mjtCatBit.mjCAT_ALL, v.scn
+    )
+    v.scn.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = 1
+    v.scn.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 1
+    try:
+        mujoco.mjr_render(v.viewport, v.scn, v.con)
+    finally:
+        v.scn.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = 0
+        v.scn.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 0
+    h, w = v.viewport.height, v.viewport.width
+    rgb = np.zeros(h * w * 3, dtype=np.uint8)
+    mujoco.mjr_readPixels(rgb, None, v.viewport, v.con)
+    img = rgb.reshape(h, w, 3)[::-1].astype(np.int64)
+    index = img[..., 0] + (img[..., 1] << 8) + (img[..., 2] << 16)  # geom index + 1; 0 = none
+    table = np.full((v.scn.ngeom + 1, 2), -1, dtype=np.int32)
+    for i in range(v.scn.ngeom):
+        g = v.scn.geoms[i]
+        table[i + 1] = (g.objtype, g.objid)
+    index[(index < 0) | (index > v.scn.ngeom)] = 0
+    return table[index]
+
+
+def marker_pixels(env: Any, markers: Any) -> list[int]:
+    """Pixels of each goal marker (``GoalMarker``) in the current segmentation frame."""
+    import mujoco
+
+    model = env.unwrapped.model
+    seg = render_segmentation(env)
+    counts = []
+    for m in markers:
+        if m.kind == "site":
+            sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, m.name)
+            if sid < 0:
+                raise ValueError(f"no site named {m.name!r} in the model")
+            hit = (seg[..., 0] == int(mujoco.mjtObj.mjOBJ_SITE)) & (seg[..., 1] == sid)
+        else:
+            if m.kind == "body":
+                bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, m.name)
+                if bid < 0:
+                    raise ValueError(f"no body named {m.name!r} in the model")
+                gids = np.flatnonzero((model.geom_bodyid == bid) & (model.geom_rgba[:, 3] > 0))
+            else:
+                gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, m.name)
+                if gid < 0:
+                    raise ValueError(f"no geom named {m.name!r} in the model")
+                gids = np.array([gid])
+            hit = (seg[..., 0] == int(mujoco.mjtObj.mjOBJ_GEOM)) & np.isin(seg[..., 1], gids)
+        counts.append(int(hit.sum()))
+    return counts

@@ -1,0 +1,122 @@
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from visreward.errors import UnknownNameError
+from visreward.tasks import TASKS, episode_length, episode_success, get_task
+from visreward.tasks.rendering import render_rgb
+
+ALL = TASKS.names()
+
+
+def test_unknown_task_names_closest():
+    with pytest.raises(UnknownNameError, match=r"'pushr'.*Did you mean 'pusher'"):
+        get_task("pushr")
+
+
+def test_four_builtin_tasks():
+    assert set(ALL) == {"pendulum", "reacher", "pusher", "fetch-reach"}
+    assert get_task("pendulum").threshold == 0.15
+    for name in ("reacher", "pusher", "fetch-reach"):
+        assert get_task(name).threshold == 0.01
+
+
+def test_threshold_override_is_explicit():
+    assert get_task("reacher", threshold=0.02).threshold == 0.02
+    assert get_task("reacher").threshold == 0.01
+    with pytest.raises(ValueError, match="threshold must be > 0"):
+        get_task("reacher", threshold=-1.0)
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_env_checker_and_frames(name):
+    task = get_task(name)
+    env = task.make_env()
+    check_env(env.unwrapped, skip_render_check=True)
+    env = task.make_env()
+    env.reset(seed=0)
+    for _ in range(3):
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        assert not terminated and not truncated
+    frame = render_rgb(env)
+    assert frame.shape == (160, 160, 3) and frame.dtype == np.uint8
+    assert frame.std() > 1.0  # not blank
+    m = task.measure(env)
+    assert m >= 0
+    assert task.dense_reward(m) == -m
+    assert task.sparse_reward(m) in (0.0, -1.0)
+    env.close()
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_episode_is_100_steps_without_early_termination(name):
+    env = get_task(name).make_env(render=False)
+    env.reset(seed=1)
+    for t in range(100):
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        assert not terminated
+        assert truncated == (t == 99)
+
+
+def test_sparse_reward_sign_is_zero_on_success():
+    t = get_task("reacher")
+    assert t.sparse_reward(0.005) == 0.0
+    assert t.sparse_reward(0.05) == -1.0
+    p = get_task("pendulum")
+    assert p.sparse_reward(0.1) == 0.0 and p.sparse_reward(0.2) == -1.0
+
+
+def test_episode_metrics():
+    m = np.r_[np.full(50, 1.0), np.full(50, 0.001)]
+    assert episode_success(m, 0.01)
+    assert episode_length(m, 0.01) == 51
+    never = np.full(100, 1.0)
+    assert not episode_success(never, 0.01) and episode_length(never, 0.01) == 100
+    # the mean of the last 10 steps decides, not the last step alone
+    spiky = np.r_[np.full(91, 0.0), np.full(9, 0.02)]
+    assert not episode_success(spiky, 0.01)
+    with pytest.raises(ValueError):
+        episode_success(np.array([]), 0.01)
+
+
+def test_two_mujoco_envs_in_one_process_render_their_own_frames():
+    """Gymnasium does not make each env's GL context current; visreward does."""
+    a_task, b_task = get_task("reacher"), get_task("pusher")
+
+    def frames_alone(task):
+        env = task.make_env()
+        env.reset(seed=3)
+        out = []
+        for i in range(3):
+            env.step(np.full(env.action_space.shape, 0.1 * (i + 1), dtype=np.float32))
+            out.append(render_rgb(env))
+        env.close()
+        return out
+
+    alone_a, alone_b = frames_alone(a_task), frames_alone(b_task)
+    ea, eb = a_task.make_env(), b_task.make_env()
+    ea.reset(seed=3)
+    eb.reset(seed=3)
+    for i in range(3):
+        ea.step(np.full(ea.action_space.shape, 0.1 * (i + 1), dtype=np.float32))
+        eb.step(np.full(eb.action_space.shape, 0.1 * (i + 1), dtype=np.float32))
+        fb = render_rgb(eb)
+        fa = render_rgb(ea)
+        np.testing.assert_array_equal(fa, alone_a[i])
+        np.testing.assert_array_equal(fb, alone_b[i])
+    ea.close()
+    eb.close()
+
+
+def test_register_own_task():
+    import dataclasses
+
+    from visreward.tasks import register_task
+
+    base = get_task("reacher")
+    mine = dataclasses.replace(base, name="my-reacher", threshold=0.02)
+    register_task(mine)
+    try:
+        assert get_task("my-reacher").threshold == 0.02
+    finally:
+        TASKS._entries.pop("my-reacher")
