@@ -103,6 +103,32 @@ def _cmd_demos_info(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- agents -----------------------------------------------------------------------------
+def _cmd_train(args: argparse.Namespace) -> int:
+    from visreward.agents import RunSpec, parse_overrides
+    from visreward.agents.train import train_run
+
+    spec = RunSpec(task=args.task, algo=args.algo, reward=args.reward, seed=args.seed,
+                   steps=args.steps, classifier=args.classifier,
+                   overrides=parse_overrides(args.set), eval_every=args.eval_every,
+                   eval_episodes=args.eval_episodes, checkpoint_every=args.checkpoint_every,
+                   threshold=args.threshold)
+    result = train_run(spec, args.out, resume=args.resume, n_envs=args.n_envs,
+                       verbose=0 if args.quiet else 1, command=["visreward", *sys.argv[1:]])
+    print(json.dumps(result, indent=2))
+    return 0
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from visreward.agents.evaluate import evaluate_run
+
+    result = evaluate_run(args.run_dir, args.episodes, progress=not args.quiet)
+    keys = ("slug", "episodes", "success_rate", "mean_episode_length", "mean_return",
+            "test_ms_per_step")
+    print(json.dumps({k: result[k] for k in keys}, indent=2))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from visreward import __version__
 
@@ -135,6 +161,30 @@ def build_parser() -> argparse.ArgumentParser:
     inf = dsub.add_parser("info", help="print a dataset's metadata")
     inf.add_argument("path")
     inf.set_defaults(func=_cmd_demos_info)
+    t = sub.add_parser("train", help="train one agent (task x algorithm x reward x seed)")
+    t.add_argument("--task", required=True)
+    t.add_argument("--algo", required=True, help="ddpg, td3, sac or ppo")
+    t.add_argument("--reward", required=True,
+                   help="dense, sparse, visual-dense, visual-sparse or visual-progress")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--steps", type=int, required=True, help="environment steps (> 0)")
+    t.add_argument("--classifier", default=None, help="classifier checkpoint (visual rewards)")
+    t.add_argument("--out", required=True, help="run folder")
+    t.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
+    t.add_argument("--n-envs", type=_positive_int, default=None)
+    t.add_argument("--eval-every", type=_positive_int, default=5000)
+    t.add_argument("--eval-episodes", type=_positive_int, default=10)
+    t.add_argument("--checkpoint-every", type=_positive_int, default=10000)
+    t.add_argument("--threshold", type=float, default=None)
+    t.add_argument("--quiet", action="store_true")
+    t.add_argument("set", nargs="*", metavar="key=value", help="hyperparameter overrides")
+    t.set_defaults(func=_cmd_train)
+
+    e = sub.add_parser("evaluate", help="evaluate a trained run on seeded test episodes")
+    e.add_argument("run_dir")
+    e.add_argument("--episodes", type=_positive_int, default=1000)
+    e.add_argument("--quiet", action="store_true")
+    e.set_defaults(func=_cmd_evaluate)
     return p
 
 

@@ -1,0 +1,79 @@
+"""The algorithm registry (SB3 DDPG, TD3, SAC, PPO) and hyperparameters from YAML.
+
+Hyperparameters live in one YAML per algorithm (``configs/hyperparams/<algo>.yaml``),
+keyed by task with a ``default`` entry; ``key=value`` overrides from the command line are
+parsed with ``yaml.safe_load`` (never ``eval``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from typing import Any
+
+import numpy as np
+import yaml
+from stable_baselines3 import DDPG, PPO, SAC, TD3
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.noise import NormalActionNoise
+
+from visreward.errors import ConfigError
+from visreward.registry import Registry
+
+
+@dataclass(frozen=True)
+class AlgoSpec:
+    name: str
+    cls: type[BaseAlgorithm]
+    off_policy: bool
+
+
+ALGORITHMS: Registry[AlgoSpec] = Registry("algorithm")
+for _a in (AlgoSpec("ddpg", DDPG, True), AlgoSpec("td3", TD3, True),
+           AlgoSpec("sac", SAC, True), AlgoSpec("ppo", PPO, False)):
+    ALGORITHMS.register(_a.name, _a)
+
+# keys consumed by visreward rather than passed to the SB3 constructor
+_OWN_KEYS = {"n_envs", "action_noise", "action_noise_std"}
+
+
+def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
+    """``["learning_rate=1e-3", "policy_kwargs={net_arch: [64]}"]`` -> dict (safe YAML)."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"override {item!r} is not of the form key=value")
+        try:
+            out[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"override {item!r}: value is not valid YAML ({exc})") from None
+    return out
+
+
+def hyperparams(algo: str, task: str, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The algorithm's defaults, updated by the task's entry, then by ``overrides``."""
+    ALGORITHMS.get(algo)
+    text = resources.files("visreward").joinpath(f"configs/hyperparams/{algo}.yaml").read_text()
+    table = yaml.safe_load(text) or {}
+    params = dict(table.get("default", {}))
+    params.update(table.get(task, {}) or {})
+    params.update(overrides or {})
+    return params
+
+
+def build_model(algo: str, env: Any, params: dict[str, Any], seed: int,
+                tensorboard_log: str | None = None, verbose: int = 0) -> BaseAlgorithm:
+    """An SB3 model of ``algo`` on ``env`` with ``params`` (unknown keys -> ConfigError)."""
+    spec = ALGORITHMS.get(algo)
+    kwargs = {k: v for k, v in params.items() if k not in _OWN_KEYS}
+    policy = kwargs.pop("policy", "MlpPolicy")
+    if spec.off_policy and params.get("action_noise") == "normal" and algo != "sac":
+        n = env.action_space.shape[-1]
+        std = float(params.get("action_noise_std", 0.1))
+        kwargs["action_noise"] = NormalActionNoise(np.zeros(n), std * np.ones(n))
+    try:
+        return spec.cls(policy, env, seed=seed, tensorboard_log=tensorboard_log,
+                        verbose=verbose, device="cpu", **kwargs)
+    except TypeError as exc:
+        raise ConfigError(f"bad hyperparameter for {algo}: {exc}") from None

@@ -1,0 +1,189 @@
+"""Training callbacks: oracle learning curve, reward health, resumable checkpoints."""
+
+from __future__ import annotations
+
+import csv
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from visreward.tasks import Task, episode_length, episode_success
+
+CURVE_FIELDS = ("step", "success_rate", "mean_length", "mean_oracle_dense_return",
+                "mean_train_return", "wall_s")
+HEALTH_FIELDS = ("step", "tp", "fp", "fn", "tn", "agreement", "mean_visual_reward",
+                 "mean_success_prob")
+
+
+def run_oracle_episodes(model: Any, env: gym.Env, task: Task, seeds: list[int]
+                        ) -> tuple[list[bool], list[int], list[float]]:
+    """Deterministic policy on seeded episodes: (successes, lengths, oracle dense returns)."""
+    succ, lens, rets = [], [], []
+    for s in seeds:
+        obs, _ = env.reset(seed=s)
+        measures = []
+        done = False
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, _, term, trunc, info = env.step(action)
+            measures.append(info["oracle_measure"])
+            done = term or trunc
+        m = np.asarray(measures)
+        succ.append(episode_success(m, task.threshold))
+        lens.append(episode_length(m, task.threshold))
+        rets.append(float(-m.sum()))
+    return succ, lens, rets
+
+
+def _append_csv(path: Path, fields: tuple[str, ...], row: dict[str, Any]) -> None:
+    new = not path.exists()
+    with path.open("a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields)
+        if new:
+            w.writeheader()
+        w.writerow(row)
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def truncate_csv(path: Path, max_step: int) -> None:
+    """Drop rows past ``max_step`` (written after the checkpoint a resume starts from)."""
+    if not path.exists():
+        return
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+        fields = rows[0].keys() if rows else None
+    if fields is None:
+        return
+    kept = [r for r in rows if int(float(r["step"])) <= max_step]
+    tmp = path.with_name(f".{path.name}.tmp")
+    with tmp.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(fields))
+        w.writeheader()
+        w.writerows(kept)
+    os.replace(tmp, path)
+
+
+class LearningCurve(BaseCallback):
+    """Every ``every`` steps, the oracle success rate of a short deterministic evaluation."""
+
+    def __init__(self, path: Path, env: gym.Env, task: Task, every: int, seeds: list[int],
+                 start_wall: float = 0.0) -> None:
+        super().__init__()
+        self.path, self.env, self.task, self.every, self.seeds = path, env, task, every, seeds
+        self.start_wall = start_wall
+        self._t0 = time.perf_counter()
+        self._next = every
+        self.last_step = -1
+
+    def _on_training_start(self) -> None:
+        n = self.model.num_timesteps
+        self._next = (n // self.every + 1) * self.every
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self._next:
+            self._next += self.every
+            self.record()
+        return True
+
+    def record(self) -> None:
+        succ, lens, rets = run_oracle_episodes(self.model, self.env, self.task, self.seeds)
+        buf = self.model.ep_info_buffer or []
+        train_ret = float(np.mean([e["r"] for e in buf])) if buf else float("nan")
+        row = {"step": self.num_timesteps, "success_rate": float(np.mean(succ)),
+               "mean_length": float(np.mean(lens)), "mean_oracle_dense_return": float(np.mean(rets)),
+               "mean_train_return": train_ret,
+               "wall_s": round(self.start_wall + time.perf_counter() - self._t0, 2)}
+        _append_csv(self.path, CURVE_FIELDS, row)
+        self.last_step = self.num_timesteps
+        self.logger.record("eval/oracle_success_rate", row["success_rate"])
+        self.logger.record("eval/mean_length", row["mean_length"])
+
+
+class RewardHealth(BaseCallback):
+    """Agreement of the visual reward's success decision with the oracle's on visited states.
+
+    Every ``every`` steps, writes confusion counts (visual decision vs oracle success) of the
+    interval to ``health.csv``.
+    """
+
+    def __init__(self, path: Path, every: int) -> None:
+        super().__init__()
+        self.path, self.every = path, every
+        self._reset()
+        self._next = every
+
+    def _reset(self) -> None:
+        self.counts = np.zeros(4, dtype=np.int64)  # tp fp fn tn
+        self.rewards: list[float] = []
+        self.probs: list[float] = []
+
+    def _on_training_start(self) -> None:
+        self._next = (self.model.num_timesteps // self.every + 1) * self.every
+
+    def _on_step(self) -> bool:
+        for info, r in zip(self.locals["infos"], self.locals["rewards"], strict=False):
+            if "success_prob" not in info:
+                continue
+            v, o = info["success_prob"] >= 0.5, bool(info["oracle_success"])
+            self.counts[(0 if o else 1) if v else (2 if o else 3)] += 1
+            self.rewards.append(float(r))
+            self.probs.append(float(info["success_prob"]))
+        if self.num_timesteps >= self._next:
+            self._next += self.every
+            self.flush()
+        return True
+
+    def flush(self) -> None:
+        n = int(self.counts.sum())
+        if n == 0:
+            return
+        tp, fp, fn, tn = (int(c) for c in self.counts)
+        _append_csv(self.path, HEALTH_FIELDS, {
+            "step": self.num_timesteps, "tp": tp, "fp": fp, "fn": fn, "tn": tn,
+            "agreement": (tp + tn) / n, "mean_visual_reward": float(np.mean(self.rewards)),
+            "mean_success_prob": float(np.mean(self.probs))})
+        self.logger.record("health/agreement", (tp + tn) / n)
+        self._reset()
+
+
+class Checkpoint(BaseCallback):
+    """Every ``every`` steps: model, replay buffer and step count, each written atomically."""
+
+    def __init__(self, folder: Path, every: int, on_save: Any = None) -> None:
+        super().__init__()
+        self.folder, self.every, self.on_save = folder, every, on_save
+        self._next = every
+
+    def _on_training_start(self) -> None:
+        self._next = (self.model.num_timesteps // self.every + 1) * self.every
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self._next:
+            self._next += self.every
+            self.save()
+        return True
+
+    def save(self) -> None:
+        save_checkpoint(self.model, self.folder)
+        if self.on_save is not None:
+            self.on_save(self.model.num_timesteps)
+
+
+def save_checkpoint(model: Any, folder: Path) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = folder / ".model.tmp.zip"
+    model.save(tmp)
+    if hasattr(model, "replay_buffer") and model.replay_buffer is not None:
+        btmp = folder / ".replay_buffer.tmp.pkl"
+        model.save_replay_buffer(btmp)
+        os.replace(btmp, folder / "replay_buffer.pkl")
+    os.replace(tmp, folder / "model.zip")
+    from visreward.agents.spec import write_json_atomic
+
+    write_json_atomic(folder / "state.json", {"num_timesteps": int(model.num_timesteps)})

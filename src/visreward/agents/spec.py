@@ -1,0 +1,134 @@
+"""The run contract and the environments a run trains and evaluates on."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+
+from visreward.agents.algos import ALGORITHMS
+from visreward.errors import ConfigError
+from visreward.rewards import TaskEnv, VecVisualReward, get_reward
+from visreward.rewards.base import FrameClassifier
+from visreward.tasks import get_task
+
+CURVE_SEED = 5_000_000
+"""Base seed of the short oracle evaluations of the learning curve."""
+TEST_EPISODE_SEED = 3_000_000
+"""Base seed of ``visreward evaluate``'s test episodes (disjoint from training seeds)."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One training run: task x algorithm x reward x seed at a step budget.
+
+    Attributes:
+        task, algo, reward: registry names.
+        seed: the run's seed (model, envs).
+        steps: environment steps to train for (> 0).
+        classifier: path of a classifier checkpoint (required for visual rewards).
+        overrides: hyperparameter overrides (``key: value``).
+        eval_every: steps between learning-curve points.
+        eval_episodes: oracle test episodes per learning-curve point.
+        checkpoint_every: steps between checkpoints (model + replay buffer).
+        threshold: success-threshold override of the task (``None``: the task's).
+    """
+
+    task: str
+    algo: str
+    reward: str
+    seed: int
+    steps: int
+    classifier: str | None = None
+    overrides: dict[str, Any] = field(default_factory=dict)
+    eval_every: int = 5000
+    eval_episodes: int = 10
+    checkpoint_every: int = 10000
+    threshold: float | None = None
+
+    def __post_init__(self) -> None:
+        get_task(self.task)
+        ALGORITHMS.get(self.algo)
+        reward = get_reward(self.reward)
+        if not isinstance(self.steps, int) or self.steps <= 0:
+            raise ConfigError(f"steps must be a positive integer, got {self.steps!r}")
+        for name in ("eval_every", "eval_episodes", "checkpoint_every"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v <= 0:
+                raise ConfigError(f"{name} must be a positive integer, got {v!r}")
+        if reward.visual and not self.classifier:
+            raise ConfigError(f"reward {self.reward!r} is visual: give a classifier checkpoint "
+                              f"(--classifier PATH)")
+        if not reward.visual and self.classifier:
+            raise ConfigError(f"reward {self.reward!r} is an oracle reward; it takes no classifier")
+
+    @property
+    def slug(self) -> str:
+        return f"{self.task}/{self.algo}/{self.reward}/seed{self.seed}"
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> RunSpec:
+        return cls(**d)
+
+
+def write_json_atomic(path: Path, obj: Any) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(obj, f, indent=2, default=str)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load_classifier(spec: RunSpec) -> FrameClassifier | None:
+    """The run's classifier, checked against the run's task and camera."""
+    if spec.classifier is None:
+        return None
+    from visreward.classifiers import SuccessClassifier
+
+    clf = SuccessClassifier.load(spec.classifier)
+    task = get_task(spec.task)
+    clf.check_compatible(task.name, None if task.camera is None else task.camera.to_dict())
+    if get_reward(spec.reward).head == "progress" and not clf.has_progress:
+        raise ConfigError(f"reward {spec.reward!r} needs a classifier with a progress head "
+                          f"(tcnn), {spec.classifier!r} has none")
+    return clf
+
+
+def env_factory(spec: RunSpec, render: bool | None = None) -> Callable[[], gym.Env]:
+    """A function making one monitored, flat-observation env of the run's task and reward."""
+    task = get_task(spec.task, threshold=spec.threshold)
+    reward = get_reward(spec.reward)
+    render = reward.visual if render is None else render
+
+    def make() -> gym.Env:
+        env: gym.Env = TaskEnv(task.make_env(render=render), task, reward)
+        if isinstance(env.observation_space, gym.spaces.Dict):
+            env = gym.wrappers.FlattenObservation(env)
+        return Monitor(env)
+
+    return make
+
+
+def make_vec_env(spec: RunSpec, n_envs: int, classifier: FrameClassifier | None,
+                 subprocess: bool = False) -> VecEnv:
+    """The training ``VecEnv``; for visual rewards frames are scored in one batched forward."""
+    fns = [env_factory(spec) for _ in range(n_envs)]
+    venv: VecEnv = SubprocVecEnv(fns) if subprocess and n_envs > 1 else DummyVecEnv(fns)
+    if get_reward(spec.reward).visual:
+        assert classifier is not None
+        venv = VecVisualReward(venv, classifier, spec.reward)
+    return venv

@@ -1,0 +1,157 @@
+"""Training one run: ``visreward train`` (see :class:`~visreward.agents.spec.RunSpec`).
+
+A run folder holds::
+
+    config.json        spec, hyperparameters, command, package versions, git commit
+    tb/                TensorBoard logs
+    curve.csv          learning curve: oracle success rate of a short evaluation per interval
+    health.csv         visual runs: visual-vs-oracle success decisions per interval
+    checkpoints/       model.zip, replay_buffer.pkl, state.json (for --resume)
+    model.zip          the final model
+    train.json         written last: wall time, steps/s, reward-health summary
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import torch
+from stable_baselines3.common.callbacks import CallbackList
+
+from visreward.agents.algos import ALGORITHMS, build_model, hyperparams
+from visreward.agents.callbacks import (
+    Checkpoint,
+    LearningCurve,
+    RewardHealth,
+    save_checkpoint,
+    truncate_csv,
+)
+from visreward.agents.spec import (
+    CURVE_SEED,
+    RunSpec,
+    env_factory,
+    load_classifier,
+    make_vec_env,
+    write_json_atomic,
+)
+from visreward.errors import ConfigError
+from visreward.provenance import provenance
+from visreward.rewards import get_reward
+from visreward.tasks import get_task
+
+
+def _same_spec(old: dict[str, Any], new: RunSpec) -> bool:
+    keep = {k: v for k, v in new.to_dict().items() if k != "steps"}
+    return {k: old.get(k) for k in keep} == keep
+
+
+def health_summary(run_dir: Path) -> dict[str, Any]:
+    """Agreement with the oracle overall, and an exploitation flag: the learned (visual)
+    reward rose while the oracle success rate fell between the curve's peak and its end."""
+    health, curve = run_dir / "health.csv", run_dir / "curve.csv"
+    if not health.exists():
+        return {}
+    rows = list(csv.DictReader(health.open()))
+    tot = {k: sum(int(r[k]) for r in rows) for k in ("tp", "fp", "fn", "tn")}
+    n = sum(tot.values())
+    out: dict[str, Any] = {**tot, "agreement": (tot["tp"] + tot["tn"]) / n if n else None}
+    crows = list(csv.DictReader(curve.open())) if curve.exists() else []
+    flag = False
+    if len(crows) >= 2 and len(rows) >= 2:
+        sr = [float(r["success_rate"]) for r in crows]
+        peak = max(range(len(sr)), key=lambda i: sr[i])
+        step_peak = int(crows[peak]["step"])
+        before = [float(r["mean_visual_reward"]) for r in rows if int(r["step"]) <= step_peak]
+        after = float(rows[-1]["mean_visual_reward"])
+        flag = bool(sr[-1] < sr[peak] - 0.2 and before and after > before[-1])
+    out["exploitation_suspected"] = flag
+    return out
+
+
+def train_run(spec: RunSpec, out: str | Path, *, resume: bool = False, n_envs: int | None = None,
+              torch_threads: int | None = None, verbose: int = 0,
+              command: list[str] | None = None) -> dict[str, Any]:
+    """Train ``spec`` into folder ``out``; with ``resume``, continue from its checkpoint."""
+    out = Path(out)
+    task = get_task(spec.task, threshold=spec.threshold)
+    params = hyperparams(spec.algo, spec.task, spec.overrides)
+    classifier = load_classifier(spec)  # fail early on a bad checkpoint
+    if torch_threads:
+        torch.set_num_threads(torch_threads)
+    ckpt = out / "checkpoints"
+    start_steps = 0
+    if out.exists() and (out / "config.json").exists():
+        old = json.loads((out / "config.json").read_text())["spec"]
+        if not resume:
+            if (out / "train.json").exists() or ckpt.exists():
+                raise ConfigError(f"run folder {str(out)!r} already holds a run; pass --resume "
+                                  f"to continue it or choose another --out")
+        elif not _same_spec(old, spec):
+            raise ConfigError(f"run folder {str(out)!r} holds another run ({old}); "
+                              f"cannot resume it as {spec.to_dict()}")
+    out.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(out / "config.json", {
+        "spec": spec.to_dict(), "hyperparams": params, "command": command or sys.argv,
+        **provenance()})
+
+    n = int(n_envs or params.get("n_envs", 1))
+    venv = make_vec_env(spec, n, classifier)
+    algo = ALGORITHMS.get(spec.algo)
+    if resume and (ckpt / "state.json").exists():
+        model = algo.cls.load(ckpt / "model.zip", env=venv, device="cpu")
+        if algo.off_policy and (ckpt / "replay_buffer.pkl").exists():
+            model.load_replay_buffer(ckpt / "replay_buffer.pkl")
+        start_steps = int(model.num_timesteps)
+        for name in ("curve.csv", "health.csv"):
+            truncate_csv(out / name, start_steps)
+    else:
+        model = build_model(spec.algo, venv, params, spec.seed, str(out / "tb"), verbose)
+        for name in ("curve.csv", "health.csv"):
+            (out / name).unlink(missing_ok=True)
+    prior_wall = 0.0
+    if (out / "checkpoints" / "wall.json").exists() and start_steps:
+        prior_wall = float(json.loads((ckpt / "wall.json").read_text())["wall_s"])
+
+    eval_env = env_factory(spec, render=False)()
+    seeds = [CURVE_SEED + i for i in range(spec.eval_episodes)]
+    curve = LearningCurve(out / "curve.csv", eval_env, task, spec.eval_every, seeds, prior_wall)
+    t0 = time.perf_counter()
+
+    def on_save(_step: int) -> None:
+        write_json_atomic(ckpt / "wall.json", {"wall_s": prior_wall + time.perf_counter() - t0})
+
+    callbacks: list[Any] = [curve, Checkpoint(ckpt, spec.checkpoint_every, on_save)]
+    if get_reward(spec.reward).visual:
+        callbacks.append(RewardHealth(out / "health.csv", spec.eval_every))
+    remaining = spec.steps - start_steps
+    if remaining > 0:
+        model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
+                    reset_num_timesteps=start_steps == 0, tb_log_name="run",
+                    progress_bar=verbose > 0)
+    wall = prior_wall + time.perf_counter() - t0
+    if curve.last_step != model.num_timesteps and remaining > 0:
+        curve.num_timesteps = model.num_timesteps
+        curve.record()  # the curve always ends at the final step
+    save_checkpoint(model, ckpt)
+    tmp = out / ".model.tmp.zip"
+    model.save(tmp)
+    tmp.replace(out / "model.zip")
+    venv.close()
+    eval_env.close()
+    trained = int(model.num_timesteps)
+    result = {"slug": spec.slug, "steps": trained, "wall_s": round(wall, 2),
+              "steps_per_s": round((trained - start_steps) / max(time.perf_counter() - t0, 1e-9), 2),
+              "resumed_from": start_steps, "n_envs": n, "health": health_summary(out)}
+    write_json_atomic(out / "train.json", result)
+    return result
+
+
+def clean_run(out: Path) -> None:
+    """Delete a run folder (used by tests and by ``--overwrite``)."""
+    shutil.rmtree(out, ignore_errors=True)

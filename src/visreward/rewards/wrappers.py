@@ -1,0 +1,113 @@
+"""Reward wrappers following the host APIs exactly.
+
+* :class:`TaskEnv` (Gymnasium wrapper) puts the oracle measure, the oracle rewards and the
+  oracle success into ``info`` after every step, returns the chosen oracle reward, and for
+  visual rewards renders the frame after the step into ``info["frame"]``, *inside* the env,
+  so a vector env's auto-reset cannot replace a terminal step's frame with the next
+  episode's first one.
+* :class:`VisualReward` (Gymnasium wrapper) scores one env's frames with a classifier.
+* :class:`VecVisualReward` (SB3 ``VecEnvWrapper``) scores all envs' frames in one batched
+  forward per vector step and keeps the oracle reward in each ``info``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
+
+from visreward.rewards.base import FrameClassifier, RewardSpec, get_reward
+from visreward.tasks import Task
+from visreward.tasks.rendering import render_rgb
+
+FRAME_KEY = "frame"
+
+
+class TaskEnv(gym.Wrapper[Any, Any, Any, Any]):
+    """Oracle information in ``info`` and the frame after the step (for visual rewards).
+
+    ``info`` gains ``oracle_measure``, ``oracle_dense``, ``oracle_sparse`` and
+    ``oracle_success``; the step's reward is the oracle reward named by ``reward`` (for a
+    visual reward a placeholder 0.0 that :class:`VisualReward` or :class:`VecVisualReward`
+    replaces).
+    """
+
+    def __init__(self, env: gym.Env, task: Task, reward: str | RewardSpec = "dense") -> None:
+        super().__init__(env)
+        self.task = task
+        self.spec_reward = get_reward(reward) if isinstance(reward, str) else reward
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        obs, _, terminated, truncated, info = self.env.step(action)
+        m = float(self.task.measure(self.env))
+        info = dict(info)
+        info.update(
+            oracle_measure=m,
+            oracle_dense=self.task.dense_reward(m),
+            oracle_sparse=self.task.sparse_reward(m),
+            oracle_success=self.task.success(m),
+        )
+        if self.spec_reward.visual:
+            info[FRAME_KEY] = render_rgb(self.env)
+            reward = 0.0
+        else:
+            reward = info["oracle_" + self.spec_reward.name]
+        return obs, reward, terminated, truncated, info
+
+
+class VisualReward(gym.Wrapper[Any, Any, Any, Any]):
+    """Replace the reward of a :class:`TaskEnv` by a visual reward of its frame."""
+
+    def __init__(self, env: gym.Env, classifier: FrameClassifier,
+                 reward: str | RewardSpec = "visual-dense") -> None:
+        super().__init__(env)
+        self.classifier = classifier
+        self.spec_reward = get_reward(reward) if isinstance(reward, str) else reward
+        if not self.spec_reward.visual:
+            raise ValueError(f"reward {self.spec_reward.name!r} is not visual")
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        obs, _, terminated, truncated, info = self.env.step(action)
+        frame = info.pop(FRAME_KEY, None)
+        if frame is None:
+            raise RuntimeError("VisualReward needs a TaskEnv with a visual reward beneath it")
+        out = self.spec_reward.classify(self.classifier, frame[None])
+        info["success_prob"] = float(out[0])
+        reward = float(self.spec_reward.from_probability(out)[0])
+        return obs, reward, terminated, truncated, info
+
+
+class VecVisualReward(VecEnvWrapper):
+    """Visual reward for every env of a ``VecEnv`` with one batched classifier forward.
+
+    The envs beneath must be :class:`TaskEnv` with a visual reward (they put their frame
+    into ``info``). Each ``info`` keeps the oracle fields and gains ``success_prob``.
+    """
+
+    def __init__(self, venv: VecEnv, classifier: FrameClassifier,
+                 reward: str | RewardSpec = "visual-dense") -> None:
+        super().__init__(venv)
+        self.classifier = classifier
+        self.spec_reward = get_reward(reward) if isinstance(reward, str) else reward
+        if not self.spec_reward.visual:
+            raise ValueError(f"reward {self.spec_reward.name!r} is not visual")
+
+    def reset(self) -> Any:
+        return self.venv.reset()
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, _, dones, infos = self.venv.step_wait()
+        try:
+            frames = np.stack([info.pop(FRAME_KEY) for info in infos])
+        except KeyError:
+            raise RuntimeError(
+                "VecVisualReward needs TaskEnv(..., reward=<visual>) inside every env"
+            ) from None
+        out = self.spec_reward.classify(self.classifier, frames)
+        rewards = self.spec_reward.from_probability(out).astype(np.float32)
+        for info, p in zip(infos, out, strict=True):
+            info["success_prob"] = float(p)
+        return obs, rewards, dones, infos

@@ -1,0 +1,117 @@
+import os
+
+import h5py
+import numpy as np
+import pytest
+
+from visreward.cli import main
+from visreward.demos.collect import collect, record_episode
+from visreward.demos.dataset import load_dataset, save_dataset
+from visreward.errors import ConfigError, DatasetError
+from visreward.tasks import get_task
+from visreward.tasks.rendering import render_rgb
+
+
+@pytest.fixture(scope="module")
+def pendulum_ds():
+    return collect(get_task("pendulum"), 2, seed=5, random_episodes=1, progress=False)
+
+
+def test_dataset_contents(pendulum_ds):
+    ds = pendulum_ds
+    assert [e.kind for e in ds.episodes] == ["expert", "expert", "random"]
+    e = ds.episodes[0]
+    assert e.frames.shape == (100, 160, 160, 3) and e.frames.dtype == np.uint8
+    np.testing.assert_allclose(e.progress, np.arange(100) / 99, rtol=1e-6)
+    np.testing.assert_array_equal(e.success, e.measures < 0.15)
+    np.testing.assert_array_equal(e.sparse, np.where(e.success, 0.0, -1.0))
+    np.testing.assert_allclose(e.dense, -e.measures, rtol=1e-6)
+    fs = ds.frame_set()
+    assert len(fs) == 300 and fs.episode.max() == 2
+    assert ds.task["name"] == "pendulum"
+    assert "versions" in ds.created_by
+
+
+def test_same_seed_same_arrays(pendulum_ds):
+    again = collect(get_task("pendulum"), 2, seed=5, random_episodes=1, progress=False)
+    for a, b in zip(pendulum_ds.episodes, again.episodes, strict=True):
+        for name in ("frames", "success", "states", "actions", "measures"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert pendulum_ds.fingerprint() == again.fingerprint()
+
+
+def test_frames_show_the_state_after_the_step():
+    task = get_task("reacher")
+    env = task.make_env()
+    ep = record_episode(task, env, seed=2, kind="random")
+    env2 = task.make_env()
+    env2.reset(seed=2)
+    for t in range(5):
+        env2.step(ep.actions[t])
+    frame = render_rgb(env2)
+    np.testing.assert_array_equal(frame, ep.frames[4])
+    assert not np.array_equal(frame, ep.frames[3])
+    env.close()
+    env2.close()
+
+
+def test_roundtrip_and_validation(tmp_path, pendulum_ds):
+    path = save_dataset(pendulum_ds, tmp_path / "d.h5")
+    back = load_dataset(path)
+    assert back.fingerprint() == pendulum_ds.fingerprint()
+    assert back.task == pendulum_ds.task
+    assert [p.name for p in tmp_path.iterdir()] == ["d.h5"]  # no temp file left
+
+    truncated = tmp_path / "trunc.h5"
+    truncated.write_bytes(path.read_bytes()[: os.path.getsize(path) // 2])
+    with pytest.raises(DatasetError, match="trunc.h5"):
+        load_dataset(truncated)
+
+    foreign = tmp_path / "foreign.h5"
+    with h5py.File(foreign, "w") as f:
+        f["x"] = np.zeros(3)
+    with pytest.raises(DatasetError, match="not a visreward demonstration file"):
+        load_dataset(foreign)
+
+    wrong = tmp_path / "wrong.h5"
+    wrong.write_bytes(path.read_bytes())
+    with h5py.File(wrong, "r+") as f:
+        f.attrs["format_version"] = 99
+    with pytest.raises(DatasetError, match="version 99"):
+        load_dataset(wrong)
+
+    with pytest.raises(DatasetError, match="does not exist"):
+        load_dataset(tmp_path / "missing.h5")
+
+
+def test_bad_counts():
+    with pytest.raises(ConfigError, match="episodes must be an integer >= 1, got 0"):
+        collect(get_task("pendulum"), 0)
+    with pytest.raises(ConfigError, match="random_episodes"):
+        collect(get_task("pendulum"), 1, random_episodes=-1)
+
+
+def test_cli_collect_and_show(tmp_path, capsys):
+    out = tmp_path / "p.h5"
+    assert main(["demos", "collect", "--task", "pendulum", "--episodes", "1",
+                 "--out", str(out)]) == 0
+    assert load_dataset(out).episodes[0].episode_success
+    png = tmp_path / "sheet.png"
+    assert main(["demos", "show", str(out), "--out", str(png)]) == 0
+    from PIL import Image
+
+    assert Image.open(png).size[0] > 160
+
+
+def test_cli_errors_leave_no_file(tmp_path, capsys):
+    assert main(["demos", "collect", "--task", "pendlum", "--out", str(tmp_path / "a.h5")]) == 2
+    assert "Did you mean 'pendulum'" in capsys.readouterr().err
+    # /proc/self is unwritable even for root (a chmod'ed folder is not)
+    assert main(["demos", "collect", "--task", "pendulum", "--out", "/proc/self/a.h5"]) == 2
+    assert "not writable" in capsys.readouterr().err
+    assert main(["demos", "collect", "--task", "pendulum",
+                 "--out", str(tmp_path / "nodir" / "a.h5")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(SystemExit):
+        main(["demos", "collect", "--task", "pendulum", "--episodes", "-3", "--out", "x.h5"])
