@@ -15,15 +15,20 @@ Handler = Callable[[argparse.Namespace], int]
 
 
 def _writable_target(path: str) -> Path:
-    """Fail before any long work if ``path`` cannot be written."""
+    """Fail before any long work if ``path`` cannot be written; create missing folders."""
     p = Path(path)
-    parent = p.parent if str(p.parent) else Path(".")
     if p.is_dir():
         raise VisrewardError(f"output path {path!r} is a folder; give a file name")
-    if not parent.is_dir():
-        raise VisrewardError(f"output folder {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise VisrewardError(f"output folder {str(parent)!r} is not writable")
+    parent = p.parent if str(p.parent) else Path(".")
+    existing = parent
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise VisrewardError(f"output folder {str(parent)!r} cannot be made: "
+                             f"{str(existing)!r} is a file")
+    if not os.access(existing, os.W_OK):
+        raise VisrewardError(f"output folder {str(existing)!r} is not writable")
+    parent.mkdir(parents=True, exist_ok=True)
     return p
 
 

@@ -109,9 +109,10 @@ def test_cli_errors_leave_no_file(tmp_path, capsys):
     # /proc/self is unwritable even for root (a chmod'ed folder is not)
     assert main(["demos", "collect", "--task", "pendulum", "--out", "/proc/self/a.h5"]) == 2
     assert "not writable" in capsys.readouterr().err
+    (tmp_path / "afile").write_text("x")
     assert main(["demos", "collect", "--task", "pendulum",
-                 "--out", str(tmp_path / "nodir" / "a.h5")]) == 2
-    assert "does not exist" in capsys.readouterr().err
-    assert list(tmp_path.iterdir()) == []
+                 "--out", str(tmp_path / "afile" / "sub" / "a.h5")]) == 2
+    assert "is a file" in capsys.readouterr().err
+    assert [p.name for p in tmp_path.iterdir()] == ["afile"]
     with pytest.raises(SystemExit):
         main(["demos", "collect", "--task", "pendulum", "--episodes", "-3", "--out", "x.h5"])

@@ -45,7 +45,13 @@ def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
         if not sep or not key.strip():
             raise ConfigError(f"override {item!r} is not of the form key=value")
         try:
-            out[key.strip()] = yaml.safe_load(value)
+            parsed = yaml.safe_load(value)
+            if isinstance(parsed, str):  # YAML 1.1 reads "1e-3" as a string
+                try:
+                    parsed = float(parsed) if any(c in parsed for c in ".eE") else int(parsed)
+                except ValueError:
+                    pass
+            out[key.strip()] = parsed
         except yaml.YAMLError as exc:
             raise ConfigError(f"override {item!r}: value is not valid YAML ({exc})") from None
     return out

@@ -26,7 +26,7 @@ from visreward.tasks.rendering import render_rgb
 FRAME_KEY = "frame"
 
 
-class TaskEnv(gym.Wrapper[Any, Any, Any, Any]):
+class TaskEnv(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
     """Oracle information in ``info`` and the frame after the step (for visual rewards).
 
     ``info`` gains ``oracle_measure``, ``oracle_dense``, ``oracle_sparse`` and
@@ -36,7 +36,8 @@ class TaskEnv(gym.Wrapper[Any, Any, Any, Any]):
     """
 
     def __init__(self, env: gym.Env, task: Task, reward: str | RewardSpec = "dense") -> None:
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self, task=task, reward=reward)
+        gym.Wrapper.__init__(self, env)
         self.task = task
         self.spec_reward = get_reward(reward) if isinstance(reward, str) else reward
 
@@ -58,12 +59,13 @@ class TaskEnv(gym.Wrapper[Any, Any, Any, Any]):
         return obs, reward, terminated, truncated, info
 
 
-class VisualReward(gym.Wrapper[Any, Any, Any, Any]):
+class VisualReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
     """Replace the reward of a :class:`TaskEnv` by a visual reward of its frame."""
 
     def __init__(self, env: gym.Env, classifier: FrameClassifier,
                  reward: str | RewardSpec = "visual-dense") -> None:
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self, classifier=classifier, reward=reward)
+        gym.Wrapper.__init__(self, env)
         self.classifier = classifier
         self.spec_reward = get_reward(reward) if isinstance(reward, str) else reward
         if not self.spec_reward.visual:

@@ -1,0 +1,132 @@
+import csv
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+from visreward.agents import RunSpec, hyperparams, parse_overrides
+from visreward.agents.evaluate import evaluate_run
+from visreward.agents.spec import env_factory
+from visreward.agents.train import train_run
+from visreward.cli import main
+from visreward.errors import ConfigError, UnknownNameError
+from visreward.rewards import TaskEnv, get_reward
+from visreward.tasks import get_task
+
+TINY = {
+    "sac": {"learning_starts": 50, "batch_size": 32, "policy_kwargs": {"net_arch": [16]}},
+    "td3": {"learning_starts": 50, "batch_size": 32, "policy_kwargs": {"net_arch": [16]}},
+    "ddpg": {"learning_starts": 50, "batch_size": 32, "policy_kwargs": {"net_arch": [16]}},
+    "ppo": {"n_envs": 2, "n_steps": 64, "batch_size": 32, "n_epochs": 1,
+            "policy_kwargs": {"net_arch": [16]}},
+}
+
+
+def tiny_spec(algo, reward="dense", steps=200, task="pendulum", **kw):
+    return RunSpec(task=task, algo=algo, reward=reward, seed=0, steps=steps,
+                   overrides=TINY[algo], eval_every=100, eval_episodes=1,
+                   checkpoint_every=100, **kw)
+
+
+@pytest.mark.parametrize("algo", ["ddpg", "td3", "sac", "ppo"])
+@pytest.mark.parametrize("reward", ["dense", "sparse"])
+def test_oracle_train_and_evaluate(tmp_path, algo, reward):
+    out = tmp_path / "run"
+    res = train_run(tiny_spec(algo, reward), out)
+    assert res["steps"] >= 200
+    for name in ("config.json", "curve.csv", "model.zip", "train.json"):
+        assert (out / name).exists(), name
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["spec"]["algo"] == algo and "versions" in cfg and "git_commit" in cfg
+    rows = list(csv.DictReader((out / "curve.csv").open()))
+    assert [int(r["step"]) for r in rows][:2] == [100, 200]
+    ev = evaluate_run(out, episodes=2, progress=False)
+    assert 0.0 <= ev["success_rate"] <= 1.0 and 1 <= ev["mean_episode_length"] <= 100
+    assert json.loads((out / "eval.json").read_text())["episodes"] == 2
+
+
+def test_fetch_dict_observations_are_flattened(tmp_path):
+    res = train_run(tiny_spec("sac", steps=120, task="fetch-reach"), tmp_path / "f")
+    assert res["steps"] == 120
+    env = env_factory(tiny_spec("sac", task="fetch-reach"))()
+    assert isinstance(env.observation_space, gym.spaces.Box)
+
+
+def test_resume_continues_from_checkpoint(tmp_path):
+    out = tmp_path / "run"
+    train_run(tiny_spec("sac", steps=200), out)
+    res = train_run(tiny_spec("sac", steps=400), out, resume=True)
+    assert res["resumed_from"] == 200 and res["steps"] == 400
+    steps = [int(r["step"]) for r in csv.DictReader((out / "curve.csv").open())]
+    assert steps == [100, 200, 300, 400]
+    with pytest.raises(ConfigError, match="already holds a run"):
+        train_run(tiny_spec("sac", steps=400), out)
+    with pytest.raises(ConfigError, match="holds another run"):
+        train_run(tiny_spec("td3", steps=400), out, resume=True)
+
+
+def test_task_env_passes_checkers():
+    task = get_task("reacher")
+    env = TaskEnv(task.make_env(render=False), task, "dense")
+    check_env(env, skip_render_check=True)
+    sb3_check_env(TaskEnv(task.make_env(render=False), task, "sparse"), warn=False)
+    env.reset(seed=0)
+    _, r, _, _, info = env.step(env.action_space.sample())
+    assert r == info["oracle_dense"] == -info["oracle_measure"]
+    assert info["oracle_sparse"] in (0.0, -1.0)
+
+
+def test_bad_input_errors():
+    with pytest.raises(UnknownNameError, match="Did you mean 'td3'"):
+        tiny_spec("td3").__class__(task="pendulum", algo="td4", reward="dense", seed=0, steps=1)
+    with pytest.raises(UnknownNameError, match="Did you mean 'visual-dense'"):
+        get_reward("visual-dens")
+    with pytest.raises(ConfigError, match="give a classifier"):
+        RunSpec(task="pendulum", algo="sac", reward="visual-dense", seed=0, steps=10)
+    with pytest.raises(ConfigError, match="steps must be a positive integer, got -5"):
+        RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, steps=-5)
+    with pytest.raises(ConfigError, match="not of the form key=value"):
+        parse_overrides(["learning_rate"])
+    assert parse_overrides(["learning_rate=1e-3", "policy_kwargs={net_arch: [8]}"]) == {
+        "learning_rate": 1e-3, "policy_kwargs": {"net_arch": [8]}}
+    assert parse_overrides(["x=__import__('os')"]) == {"x": "__import__('os')"}  # a string
+
+
+def test_hyperparams_layering():
+    hp = hyperparams("sac", "pendulum", {"batch_size": 8})
+    assert hp["learning_rate"] == 0.001 and hp["batch_size"] == 8
+    assert hyperparams("sac", "reacher")["learning_rate"] == 0.0003
+
+
+def test_cli_train_errors(tmp_path, capsys):
+    assert main(["train", "--task", "pendulum", "--algo", "sac", "--reward", "visual-dense",
+                 "--steps", "10", "--out", str(tmp_path / "r")]) == 2
+    assert "classifier" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
+
+
+def test_frames_in_info_belong_to_the_terminal_step():
+    """In a vector env the terminal step's frame is rendered before the auto-reset."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    task = get_task("reacher")
+
+    def make():
+        return TaskEnv(task.make_env(), task, "visual-dense")
+
+    venv = DummyVecEnv([make])
+    venv.seed(0)
+    venv.reset()
+    act = np.zeros((1, 2), dtype=np.float32)
+    for _t in range(100):
+        _, _, dones, infos = venv.step(act)
+    assert dones[0]
+    last = infos[0]["frame"]
+    # the first frame of the next episode differs (new target), the terminal one is its own
+    _, _, _, infos2 = venv.step(act)
+    assert not np.array_equal(last, infos2[0]["frame"])
+    assert infos[0]["terminal_observation"] is not None
+    venv.close()
