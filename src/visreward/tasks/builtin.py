@@ -62,10 +62,10 @@ REACHER_CAMERA = CameraSpec(
     distance=0.62, azimuth=90.0, elevation=-90.0, lookat=(0.0, 0.0, 0.0), name="reacher-top"
 )
 PUSHER_CAMERA = CameraSpec(
-    distance=1.6, azimuth=180.0, elevation=-65.0, lookat=(0.1, -0.1, -0.3), name="pusher-steep"
+    distance=1.1, azimuth=180.0, elevation=-80.0, lookat=(0.3, -0.1, -0.3), name="pusher-steep"
 )
 FETCH_CAMERA = CameraSpec(
-    distance=1.3, azimuth=150.0, elevation=-40.0, lookat=(1.3, 0.75, 0.55), name="fetch-front"
+    distance=1.0, azimuth=90.0, elevation=-25.0, lookat=(1.3, 0.75, 0.55), name="fetch-side"
 )
 
 BUILTIN_TASKS: tuple[Task, ...] = (

@@ -39,7 +39,7 @@ def render_rgb(env: Any) -> np.ndarray:
         _offscreen_viewer(env).make_context_current()
     frame = unwrapped.render()
     if frame is None:
-        raise RuntimeError("env.render() returned None: create the env with render_mode='rgb_array'")
+        raise RuntimeError("env.render() returned None: make the env with render_mode='rgb_array'")
     return np.ascontiguousarray(frame, dtype=np.uint8)
 
 
