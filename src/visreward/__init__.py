@@ -6,5 +6,8 @@ import os
 
 # Headless MuJoCo rendering; must be set before mujoco is first imported.
 os.environ.setdefault("MUJOCO_GL", "egl")
+# Pendulum draws with pygame (SDL): no window, no audio device.
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
 __version__ = "0.1.0"

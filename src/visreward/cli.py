@@ -24,8 +24,9 @@ def _writable_target(path: str) -> Path:
     while not existing.exists():
         existing = existing.parent
     if not existing.is_dir():
-        raise VisrewardError(f"output folder {str(parent)!r} cannot be made: "
-                             f"{str(existing)!r} is a file")
+        raise VisrewardError(
+            f"output folder {str(parent)!r} cannot be made: {str(existing)!r} is a file"
+        )
     if not os.access(existing, os.W_OK):
         raise VisrewardError(f"output folder {str(existing)!r} is not writable")
     parent.mkdir(parents=True, exist_ok=True)
@@ -71,15 +72,18 @@ def _cmd_demos_collect(args: argparse.Namespace) -> int:
 
     task = get_task(args.task, threshold=args.threshold)
     out = _writable_target(args.out)
-    ds = collect(task, args.episodes, args.seed, random_episodes=args.random,
-                 noisy_episodes=args.noisy)
+    ds = collect(
+        task, args.episodes, args.seed, random_episodes=args.random, noisy_episodes=args.noisy
+    )
     save_dataset(ds, out)
     experts = [e for e in ds.episodes if e.kind == "expert"]
     ok = sum(e.episode_success for e in experts)
     frames = sum(len(e) for e in ds.episodes)
     pos = sum(int(e.success.sum()) for e in ds.episodes)
-    print(f"wrote {out}: {len(ds.episodes)} episodes, {frames} frames "
-          f"({pos} labelled success), expert episode success {ok}/{len(experts)}")
+    print(
+        f"wrote {out}: {len(ds.episodes)} episodes, {frames} frames "
+        f"({pos} labelled success), expert episode success {ok}/{len(experts)}"
+    )
     return 0
 
 
@@ -101,9 +105,14 @@ def _cmd_demos_info(args: argparse.Namespace) -> int:
     kinds: dict[str, int] = {}
     for e in ds.episodes:
         kinds[e.kind] = kinds.get(e.kind, 0) + 1
-    info = {"task": ds.task, "seed": ds.seed, "episodes": kinds,
-            "frames": sum(len(e) for e in ds.episodes), "image_shape": ds.image_shape,
-            "created_by": ds.created_by}
+    info = {
+        "task": ds.task,
+        "seed": ds.seed,
+        "episodes": kinds,
+        "frames": sum(len(e) for e in ds.episodes),
+        "image_shape": ds.image_shape,
+        "created_by": ds.created_by,
+    }
     print(json.dumps(info, indent=2))
     return 0
 
@@ -113,13 +122,27 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from visreward.agents import RunSpec, parse_overrides
     from visreward.agents.train import train_run
 
-    spec = RunSpec(task=args.task, algo=args.algo, reward=args.reward, seed=args.seed,
-                   steps=args.steps, classifier=args.classifier,
-                   overrides=parse_overrides(args.set), eval_every=args.eval_every,
-                   eval_episodes=args.eval_episodes, checkpoint_every=args.checkpoint_every,
-                   threshold=args.threshold)
-    result = train_run(spec, args.out, resume=args.resume, n_envs=args.n_envs,
-                       verbose=0 if args.quiet else 1, command=["visreward", *sys.argv[1:]])
+    spec = RunSpec(
+        task=args.task,
+        algo=args.algo,
+        reward=args.reward,
+        seed=args.seed,
+        steps=args.steps,
+        classifier=args.classifier,
+        overrides=parse_overrides(args.set),
+        eval_every=args.eval_every,
+        eval_episodes=args.eval_episodes,
+        checkpoint_every=args.checkpoint_every,
+        threshold=args.threshold,
+    )
+    result = train_run(
+        spec,
+        args.out,
+        resume=args.resume,
+        n_envs=args.n_envs,
+        verbose=0 if args.quiet else 1,
+        command=["visreward", *sys.argv[1:]],
+    )
     print(json.dumps(result, indent=2))
     return 0
 
@@ -128,9 +151,90 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from visreward.agents.evaluate import evaluate_run
 
     result = evaluate_run(args.run_dir, args.episodes, progress=not args.quiet)
-    keys = ("slug", "episodes", "success_rate", "mean_episode_length", "mean_return",
-            "test_ms_per_step")
+    keys = (
+        "slug",
+        "episodes",
+        "success_rate",
+        "mean_episode_length",
+        "mean_return",
+        "test_ms_per_step",
+    )
     print(json.dumps({k: result[k] for k in keys}, indent=2))
+    return 0
+
+
+# -- classifiers ------------------------------------------------------------------------
+def _cmd_classifier_train(args: argparse.Namespace) -> int:
+    from visreward.agents.algos import parse_overrides
+    from visreward.classifiers import (
+        SuccessClassifier,
+        evaluate_classifier,
+        train_classifier,
+        write_table2,
+    )
+    from visreward.demos.dataset import load_dataset
+    from visreward.tasks import get_task
+
+    task = get_task(args.task)
+    out = _writable_target(args.out)
+    train, test = load_dataset(args.train), load_dataset(args.test)
+    for name, ds in (("--train", train), ("--test", test)):
+        if ds.task_name != task.name:
+            raise VisrewardError(
+                f"{name} demonstrations are of task {ds.task_name!r}, not {task.name!r}"
+            )
+    clf, _hist = train_classifier(train, args.arch, **parse_overrides(args.set))
+    clf.save(out)
+    clf = SuccessClassifier.load(out)
+    metrics = evaluate_classifier(clf, test)
+    from visreward.agents.spec import write_json_atomic
+
+    write_json_atomic(out.with_suffix(".json"), metrics)
+    write_table2({task.name: {clf.arch: metrics}}, out.with_suffix(".md"))
+    keys = ("accuracy", "precision", "recall", "f1", "roc_auc", "pr_auc", "brier", "ece")
+    print(json.dumps({k: metrics.get(k) for k in keys}, indent=2))
+    print(f"wrote {out}, {out.with_suffix('.json')}, {out.with_suffix('.md')}")
+    return 0
+
+
+def _cmd_classifier_evaluate(args: argparse.Namespace) -> int:
+    from visreward.classifiers import SuccessClassifier, evaluate_classifier
+    from visreward.demos.dataset import load_dataset
+
+    clf = SuccessClassifier.load(args.path)
+    ds = load_dataset(args.demos)
+    clf.check_compatible(ds.task_name, ds.camera)
+    metrics = evaluate_classifier(clf, ds)
+    print(json.dumps(metrics, indent=2, default=str))
+    return 0
+
+
+# -- study ------------------------------------------------------------------------------
+def _cmd_study_run(args: argparse.Namespace) -> int:
+    from visreward.agents.algos import parse_overrides
+    from visreward.study import load_config, run_study
+
+    cfg = load_config(args.config, parse_overrides(args.override))
+    out = args.out or f"studies/{cfg.name}"
+    report = run_study(cfg, out, backend=args.backend, workers=args.workers, address=args.address)
+    print(f"report: {report}")
+    return 0
+
+
+def _cmd_study_status(args: argparse.Namespace) -> int:
+    from visreward.study import study_status
+
+    print(study_status(args.dir))
+    return 0
+
+
+def _cmd_study_report(args: argparse.Namespace) -> int:
+    from visreward.report import gather_results, write_report
+
+    if not (Path(args.dir) / "runs").exists():
+        raise VisrewardError(f"{args.dir!r} is not a study folder (no runs/)")
+    gather_results(args.dir)
+    print(f"wrote {write_report(args.dir)}")
     return 0
 
 
@@ -148,10 +252,18 @@ def build_parser() -> argparse.ArgumentParser:
     dsub = demos.add_subparsers(dest="demos_command", required=True)
     c = dsub.add_parser("collect", help="record scripted-expert demonstrations to HDF5")
     c.add_argument("--task", required=True)
-    c.add_argument("--episodes", type=_positive_int, default=10,
-                   help="expert episodes (paper: 10 for training, 10 for testing)")
-    c.add_argument("--seed", type=int, default=0,
-                   help="base seed; episode i uses seed+i (use e.g. 1000000 for a test set)")
+    c.add_argument(
+        "--episodes",
+        type=_positive_int,
+        default=10,
+        help="expert episodes (paper: 10 for training, 10 for testing)",
+    )
+    c.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="base seed; episode i uses seed+i (use e.g. 1000000 for a test set)",
+    )
     c.add_argument("--random", type=_nonneg_int, default=0, help="extra random-action episodes")
     c.add_argument("--noisy", type=_nonneg_int, default=0, help="extra noisy-expert episodes")
     c.add_argument("--threshold", type=float, default=None, help="override the success threshold")
@@ -169,8 +281,11 @@ def build_parser() -> argparse.ArgumentParser:
     t = sub.add_parser("train", help="train one agent (task x algorithm x reward x seed)")
     t.add_argument("--task", required=True)
     t.add_argument("--algo", required=True, help="ddpg, td3, sac or ppo")
-    t.add_argument("--reward", required=True,
-                   help="dense, sparse, visual-dense, visual-sparse or visual-progress")
+    t.add_argument(
+        "--reward",
+        required=True,
+        help="dense, sparse, visual-dense, visual-sparse or visual-progress",
+    )
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--steps", type=int, required=True, help="environment steps (> 0)")
     t.add_argument("--classifier", default=None, help="classifier checkpoint (visual rewards)")
@@ -190,6 +305,49 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--episodes", type=_positive_int, default=1000)
     e.add_argument("--quiet", action="store_true")
     e.set_defaults(func=_cmd_evaluate)
+
+    cl = sub.add_parser("classifier", help="train and score success classifiers")
+    csub = cl.add_subparsers(dest="classifier_command", required=True)
+    ct = csub.add_parser("train", help="train a classifier on demos, score it on test demos")
+    ct.add_argument("--task", required=True)
+    ct.add_argument("--arch", default="tcnn", help="cnn, tcnn, tcnn-paper, fast, ...")
+    ct.add_argument("--train", required=True, help="training demonstrations (.h5)")
+    ct.add_argument("--test", required=True, help="test demonstrations (.h5)")
+    ct.add_argument("--out", required=True, help="checkpoint path (.pt); scores beside it")
+    ct.add_argument(
+        "set",
+        nargs="*",
+        metavar="key=value",
+        help="training options (epochs=, seed=, batch_size=, augment=, ...)",
+    )
+    ct.set_defaults(func=_cmd_classifier_train)
+    ce = csub.add_parser("evaluate", help="rescore a saved classifier on any demonstrations")
+    ce.add_argument("path")
+    ce.add_argument("--demos", required=True)
+    ce.set_defaults(func=_cmd_classifier_evaluate)
+
+    st = sub.add_parser("study", help="run a grid of runs and report it like the paper")
+    ssub = st.add_subparsers(dest="study_command", required=True)
+    sr = ssub.add_parser("run", help="run (or resume) a study")
+    sr.add_argument("config", help="a preset (quick, reduced, paper) or a YAML file")
+    sr.add_argument("--out", default=None, help="study folder (default: studies/<name>)")
+    sr.add_argument("--backend", choices=("local", "ray"), default=None)
+    sr.add_argument("--workers", type=_positive_int, default=None)
+    sr.add_argument("--address", default=None, help="Ray cluster address (ray backend)")
+    sr.add_argument(
+        "--override",
+        action="append",
+        default=[],
+        metavar="key=value",
+        help="override a config key (YAML value), e.g. steps={pendulum: 500}",
+    )
+    sr.set_defaults(func=_cmd_study_run)
+    ss = ssub.add_parser("status", help="print a study's progress from its files")
+    ss.add_argument("dir")
+    ss.set_defaults(func=_cmd_study_status)
+    sp = ssub.add_parser("report", help="write report.md from a study's stored results")
+    sp.add_argument("dir")
+    sp.set_defaults(func=_cmd_study_report)
     return p
 
 

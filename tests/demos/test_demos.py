@@ -64,7 +64,7 @@ def test_roundtrip_and_validation(tmp_path, pendulum_ds):
 
     truncated = tmp_path / "trunc.h5"
     truncated.write_bytes(path.read_bytes()[: os.path.getsize(path) // 2])
-    with pytest.raises(DatasetError, match="trunc.h5"):
+    with pytest.raises(DatasetError, match=r"trunc\.h5"):
         load_dataset(truncated)
 
     foreign = tmp_path / "foreign.h5"

@@ -7,6 +7,7 @@ parsed with ``yaml.safe_load`` (never ``eval``).
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from importlib import resources
 from typing import Any
@@ -29,8 +30,12 @@ class AlgoSpec:
 
 
 ALGORITHMS: Registry[AlgoSpec] = Registry("algorithm")
-for _a in (AlgoSpec("ddpg", DDPG, True), AlgoSpec("td3", TD3, True),
-           AlgoSpec("sac", SAC, True), AlgoSpec("ppo", PPO, False)):
+for _a in (
+    AlgoSpec("ddpg", DDPG, True),
+    AlgoSpec("td3", TD3, True),
+    AlgoSpec("sac", SAC, True),
+    AlgoSpec("ppo", PPO, False),
+):
     ALGORITHMS.register(_a.name, _a)
 
 # keys consumed by visreward rather than passed to the SB3 constructor
@@ -47,10 +52,8 @@ def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
         try:
             parsed = yaml.safe_load(value)
             if isinstance(parsed, str):  # YAML 1.1 reads "1e-3" as a string
-                try:
+                with contextlib.suppress(ValueError):
                     parsed = float(parsed) if any(c in parsed for c in ".eE") else int(parsed)
-                except ValueError:
-                    pass
             out[key.strip()] = parsed
         except yaml.YAMLError as exc:
             raise ConfigError(f"override {item!r}: value is not valid YAML ({exc})") from None
@@ -68,8 +71,14 @@ def hyperparams(algo: str, task: str, overrides: dict[str, Any] | None = None) -
     return params
 
 
-def build_model(algo: str, env: Any, params: dict[str, Any], seed: int,
-                tensorboard_log: str | None = None, verbose: int = 0) -> BaseAlgorithm:
+def build_model(
+    algo: str,
+    env: Any,
+    params: dict[str, Any],
+    seed: int,
+    tensorboard_log: str | None = None,
+    verbose: int = 0,
+) -> BaseAlgorithm:
     """An SB3 model of ``algo`` on ``env`` with ``params`` (unknown keys -> ConfigError)."""
     spec = ALGORITHMS.get(algo)
     kwargs = {k: v for k, v in params.items() if k not in _OWN_KEYS}
@@ -79,7 +88,14 @@ def build_model(algo: str, env: Any, params: dict[str, Any], seed: int,
         std = float(params.get("action_noise_std", 0.1))
         kwargs["action_noise"] = NormalActionNoise(np.zeros(n), std * np.ones(n))
     try:
-        return spec.cls(policy, env, seed=seed, tensorboard_log=tensorboard_log,
-                        verbose=verbose, device="cpu", **kwargs)
+        return spec.cls(
+            policy,
+            env,
+            seed=seed,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device="cpu",
+            **kwargs,
+        )
     except TypeError as exc:
         raise ConfigError(f"bad hyperparameter for {algo}: {exc}") from None

@@ -14,14 +14,29 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from visreward.tasks import Task, episode_length, episode_success
 
-CURVE_FIELDS = ("step", "success_rate", "mean_length", "mean_oracle_dense_return",
-                "mean_train_return", "wall_s")
-HEALTH_FIELDS = ("step", "tp", "fp", "fn", "tn", "agreement", "mean_visual_reward",
-                 "mean_success_prob")
+CURVE_FIELDS = (
+    "step",
+    "success_rate",
+    "mean_length",
+    "mean_oracle_dense_return",
+    "mean_train_return",
+    "wall_s",
+)
+HEALTH_FIELDS = (
+    "step",
+    "tp",
+    "fp",
+    "fn",
+    "tn",
+    "agreement",
+    "mean_visual_reward",
+    "mean_success_prob",
+)
 
 
-def run_oracle_episodes(model: Any, env: gym.Env, task: Task, seeds: list[int]
-                        ) -> tuple[list[bool], list[int], list[float]]:
+def run_oracle_episodes(
+    model: Any, env: gym.Env, task: Task, seeds: list[int]
+) -> tuple[list[bool], list[int], list[float]]:
     """Deterministic policy on seeded episodes: (successes, lengths, oracle dense returns)."""
     succ, lens, rets = [], [], []
     for s in seeds:
@@ -72,8 +87,15 @@ def truncate_csv(path: Path, max_step: int) -> None:
 class LearningCurve(BaseCallback):
     """Every ``every`` steps, the oracle success rate of a short deterministic evaluation."""
 
-    def __init__(self, path: Path, env: gym.Env, task: Task, every: int, seeds: list[int],
-                 start_wall: float = 0.0) -> None:
+    def __init__(
+        self,
+        path: Path,
+        env: gym.Env,
+        task: Task,
+        every: int,
+        seeds: list[int],
+        start_wall: float = 0.0,
+    ) -> None:
         super().__init__()
         self.path, self.env, self.task, self.every, self.seeds = path, env, task, every, seeds
         self.start_wall = start_wall
@@ -93,12 +115,16 @@ class LearningCurve(BaseCallback):
 
     def record(self) -> None:
         succ, lens, rets = run_oracle_episodes(self.model, self.env, self.task, self.seeds)
-        buf = self.model.ep_info_buffer or []
+        buf: Any = self.model.ep_info_buffer or []
         train_ret = float(np.mean([e["r"] for e in buf])) if buf else float("nan")
-        row = {"step": self.num_timesteps, "success_rate": float(np.mean(succ)),
-               "mean_length": float(np.mean(lens)), "mean_oracle_dense_return": float(np.mean(rets)),
-               "mean_train_return": train_ret,
-               "wall_s": round(self.start_wall + time.perf_counter() - self._t0, 2)}
+        row = {
+            "step": self.num_timesteps,
+            "success_rate": float(np.mean(succ)),
+            "mean_length": float(np.mean(lens)),
+            "mean_oracle_dense_return": float(np.mean(rets)),
+            "mean_train_return": train_ret,
+            "wall_s": round(self.start_wall + time.perf_counter() - self._t0, 2),
+        }
         _append_csv(self.path, CURVE_FIELDS, row)
         self.last_step = self.num_timesteps
         self.logger.record("eval/oracle_success_rate", row["success_rate"])
@@ -144,10 +170,20 @@ class RewardHealth(BaseCallback):
         if n == 0:
             return
         tp, fp, fn, tn = (int(c) for c in self.counts)
-        _append_csv(self.path, HEALTH_FIELDS, {
-            "step": self.num_timesteps, "tp": tp, "fp": fp, "fn": fn, "tn": tn,
-            "agreement": (tp + tn) / n, "mean_visual_reward": float(np.mean(self.rewards)),
-            "mean_success_prob": float(np.mean(self.probs))})
+        _append_csv(
+            self.path,
+            HEALTH_FIELDS,
+            {
+                "step": self.num_timesteps,
+                "tp": tp,
+                "fp": fp,
+                "fn": fn,
+                "tn": tn,
+                "agreement": (tp + tn) / n,
+                "mean_visual_reward": float(np.mean(self.rewards)),
+                "mean_success_prob": float(np.mean(self.probs)),
+            },
+        )
         self.logger.record("health/agreement", (tp + tn) / n)
         self._reset()
 

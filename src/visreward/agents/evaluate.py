@@ -30,8 +30,9 @@ from visreward.rewards import VisualReward, get_reward
 from visreward.tasks import episode_length, episode_success, get_task
 
 
-def evaluate_run(run_dir: str | Path, episodes: int = 1000, progress: bool = True
-                 ) -> dict[str, Any]:
+def evaluate_run(
+    run_dir: str | Path, episodes: int = 1000, progress: bool = True
+) -> dict[str, Any]:
     """Evaluate the final model of ``run_dir`` and write ``eval.json`` there."""
     run_dir = Path(run_dir)
     if not isinstance(episodes, int) or episodes < 1:
@@ -77,11 +78,14 @@ def evaluate_run(run_dir: str | Path, episodes: int = 1000, progress: bool = Tru
             returns["visual-sparse"].append(float(np.where(p >= 0.5, 0.0, -1.0).sum()))
     env.close()
     result = {
-        "slug": spec.slug, "episodes": episodes, "success_rate": float(np.mean(succ)),
+        "slug": spec.slug,
+        "episodes": episodes,
+        "success_rate": float(np.mean(succ)),
         "mean_episode_length": float(np.mean(lens)),
         "mean_return": {k: float(np.mean(v)) for k, v in returns.items()},
         "test_ms_per_step": 1000.0 * step_time / max(steps, 1),
-        "test_seed_base": TEST_EPISODE_SEED, **provenance(),
+        "test_seed_base": TEST_EPISODE_SEED,
+        **provenance(),
     }
     write_json_atomic(run_dir / "eval.json", result)
     return result

@@ -65,8 +65,10 @@ class RunSpec:
             if not isinstance(v, int) or v <= 0:
                 raise ConfigError(f"{name} must be a positive integer, got {v!r}")
         if reward.visual and not self.classifier:
-            raise ConfigError(f"reward {self.reward!r} is visual: give a classifier checkpoint "
-                              f"(--classifier PATH)")
+            raise ConfigError(
+                f"reward {self.reward!r} is visual: give a classifier checkpoint "
+                f"(--classifier PATH)"
+            )
         if not reward.visual and self.classifier:
             raise ConfigError(f"reward {self.reward!r} is an oracle reward; it takes no classifier")
 
@@ -103,8 +105,10 @@ def load_classifier(spec: RunSpec) -> FrameClassifier | None:
     task = get_task(spec.task)
     clf.check_compatible(task.name, None if task.camera is None else task.camera.to_dict())
     if get_reward(spec.reward).head == "progress" and not clf.has_progress:
-        raise ConfigError(f"reward {spec.reward!r} needs a classifier with a progress head "
-                          f"(tcnn), {spec.classifier!r} has none")
+        raise ConfigError(
+            f"reward {spec.reward!r} needs a classifier with a progress head "
+            f"(tcnn), {spec.classifier!r} has none"
+        )
     return clf
 
 
@@ -113,6 +117,8 @@ def env_factory(spec: RunSpec, render: bool | None = None) -> Callable[[], gym.E
     task = get_task(spec.task, threshold=spec.threshold)
     reward = get_reward(spec.reward)
     render = reward.visual if render is None else render
+    if not render and reward.visual:
+        reward = get_reward("dense")  # an oracle-only env (learning-curve evaluations)
 
     def make() -> gym.Env:
         env: gym.Env = TaskEnv(task.make_env(render=render), task, reward)
@@ -123,8 +129,9 @@ def env_factory(spec: RunSpec, render: bool | None = None) -> Callable[[], gym.E
     return make
 
 
-def make_vec_env(spec: RunSpec, n_envs: int, classifier: FrameClassifier | None,
-                 subprocess: bool = False) -> VecEnv:
+def make_vec_env(
+    spec: RunSpec, n_envs: int, classifier: FrameClassifier | None, subprocess: bool = False
+) -> VecEnv:
     """The training ``VecEnv``; for visual rewards frames are scored in one batched forward."""
     fns = [env_factory(spec) for _ in range(n_envs)]
     venv: VecEnv = SubprocVecEnv(fns) if subprocess and n_envs > 1 else DummyVecEnv(fns)

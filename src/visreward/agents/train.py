@@ -23,6 +23,7 @@ from typing import Any
 
 import torch
 from stable_baselines3.common.callbacks import CallbackList
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from visreward.agents.algos import ALGORITHMS, build_model, hyperparams
 from visreward.agents.callbacks import (
@@ -74,9 +75,16 @@ def health_summary(run_dir: Path) -> dict[str, Any]:
     return out
 
 
-def train_run(spec: RunSpec, out: str | Path, *, resume: bool = False, n_envs: int | None = None,
-              torch_threads: int | None = None, verbose: int = 0,
-              command: list[str] | None = None) -> dict[str, Any]:
+def train_run(
+    spec: RunSpec,
+    out: str | Path,
+    *,
+    resume: bool = False,
+    n_envs: int | None = None,
+    torch_threads: int | None = None,
+    verbose: int = 0,
+    command: list[str] | None = None,
+) -> dict[str, Any]:
     """Train ``spec`` into folder ``out``; with ``resume``, continue from its checkpoint."""
     out = Path(out)
     task = get_task(spec.task, threshold=spec.threshold)
@@ -90,22 +98,32 @@ def train_run(spec: RunSpec, out: str | Path, *, resume: bool = False, n_envs: i
         old = json.loads((out / "config.json").read_text())["spec"]
         if not resume:
             if (out / "train.json").exists() or ckpt.exists():
-                raise ConfigError(f"run folder {str(out)!r} already holds a run; pass --resume "
-                                  f"to continue it or choose another --out")
+                raise ConfigError(
+                    f"run folder {str(out)!r} already holds a run; pass --resume "
+                    f"to continue it or choose another --out"
+                )
         elif not _same_spec(old, spec):
-            raise ConfigError(f"run folder {str(out)!r} holds another run ({old}); "
-                              f"cannot resume it as {spec.to_dict()}")
+            raise ConfigError(
+                f"run folder {str(out)!r} holds another run ({old}); "
+                f"cannot resume it as {spec.to_dict()}"
+            )
     out.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(out / "config.json", {
-        "spec": spec.to_dict(), "hyperparams": params, "command": command or sys.argv,
-        **provenance()})
+    write_json_atomic(
+        out / "config.json",
+        {
+            "spec": spec.to_dict(),
+            "hyperparams": params,
+            "command": command or sys.argv,
+            **provenance(),
+        },
+    )
 
     n = int(n_envs or params.get("n_envs", 1))
     venv = make_vec_env(spec, n, classifier)
     algo = ALGORITHMS.get(spec.algo)
     if resume and (ckpt / "state.json").exists():
         model = algo.cls.load(ckpt / "model.zip", env=venv, device="cpu")
-        if algo.off_policy and (ckpt / "replay_buffer.pkl").exists():
+        if isinstance(model, OffPolicyAlgorithm) and (ckpt / "replay_buffer.pkl").exists():
             model.load_replay_buffer(ckpt / "replay_buffer.pkl")
         start_steps = int(model.num_timesteps)
         for name in ("curve.csv", "health.csv"):
@@ -131,9 +149,13 @@ def train_run(spec: RunSpec, out: str | Path, *, resume: bool = False, n_envs: i
         callbacks.append(RewardHealth(out / "health.csv", spec.eval_every))
     remaining = spec.steps - start_steps
     if remaining > 0:
-        model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
-                    reset_num_timesteps=start_steps == 0, tb_log_name="run",
-                    progress_bar=verbose > 0)
+        model.learn(
+            total_timesteps=remaining,
+            callback=CallbackList(callbacks),
+            reset_num_timesteps=start_steps == 0,
+            tb_log_name="run",
+            progress_bar=verbose > 0,
+        )
     wall = prior_wall + time.perf_counter() - t0
     if curve.last_step != model.num_timesteps and remaining > 0:
         curve.num_timesteps = model.num_timesteps
@@ -145,9 +167,15 @@ def train_run(spec: RunSpec, out: str | Path, *, resume: bool = False, n_envs: i
     venv.close()
     eval_env.close()
     trained = int(model.num_timesteps)
-    result = {"slug": spec.slug, "steps": trained, "wall_s": round(wall, 2),
-              "steps_per_s": round((trained - start_steps) / max(time.perf_counter() - t0, 1e-9), 2),
-              "resumed_from": start_steps, "n_envs": n, "health": health_summary(out)}
+    result = {
+        "slug": spec.slug,
+        "steps": trained,
+        "wall_s": round(wall, 2),
+        "steps_per_s": round((trained - start_steps) / max(time.perf_counter() - t0, 1e-9), 2),
+        "resumed_from": start_steps,
+        "n_envs": n,
+        "health": health_summary(out),
+    }
     write_json_atomic(out / "train.json", result)
     return result
 

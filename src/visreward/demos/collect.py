@@ -47,6 +47,7 @@ def record_episode(
     env.action_space.seed(seed)
     act = policy
     if act is None and kind == "random":
+
         def act(_e: gym.Env, _o: Any) -> np.ndarray:
             return np.asarray(env.action_space.sample())
     elif act is None:
@@ -63,7 +64,7 @@ def record_episode(
     frames, measures, states, actions = [], [], [], []
     for _ in range(task.episode_steps):
         action = np.asarray(act(env, obs), dtype=np.float32)
-        obs, _r, terminated, truncated, _info = env.step(action)
+        obs, _r, terminated, _truncated, _info = env.step(action)
         frames.append(render_rgb(env))
         measures.append(task.measure(env))
         states.append(_flat_obs(env, obs))
@@ -99,13 +100,18 @@ def collect(
 ) -> DemoDataset:
     """Record ``episodes`` expert episodes (seeds ``seed``, ``seed + 1``, ...), then the
     optional negatives (random, noisy-expert), each marked with its kind."""
-    for name, n, low in (("episodes", episodes, 1), ("random_episodes", random_episodes, 0),
-                         ("noisy_episodes", noisy_episodes, 0)):
+    for name, n, low in (
+        ("episodes", episodes, 1),
+        ("random_episodes", random_episodes, 0),
+        ("noisy_episodes", noisy_episodes, 0),
+    ):
         if not isinstance(n, int) or n < low:
             raise ConfigError(f"{name} must be an integer >= {low}, got {n!r}")
-    plan = ([("expert", seed + i) for i in range(episodes)]
-            + [("noisy-expert", seed + episodes + i) for i in range(noisy_episodes)]
-            + [("random", seed + episodes + noisy_episodes + i) for i in range(random_episodes)])
+    plan = (
+        [("expert", seed + i) for i in range(episodes)]
+        + [("noisy-expert", seed + episodes + i) for i in range(noisy_episodes)]
+        + [("random", seed + episodes + noisy_episodes + i) for i in range(random_episodes)]
+    )
     env = task.make_env(render=True)
     recorded = []
     try:
@@ -122,6 +128,10 @@ def collect(
         task=task.describe(),
         seed=seed,
         created_by=provenance(),
-        config={"episodes": episodes, "random_episodes": random_episodes,
-                "noisy_episodes": noisy_episodes, "noisy_noise": NOISY_EXPERT_NOISE},
+        config={
+            "episodes": episodes,
+            "random_episodes": random_episodes,
+            "noisy_episodes": noisy_episodes,
+            "noisy_noise": NOISY_EXPERT_NOISE,
+        },
     )

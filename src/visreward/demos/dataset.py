@@ -96,8 +96,9 @@ class FrameSet:
         return len(self.frames)
 
     def subset(self, mask: np.ndarray) -> FrameSet:
-        return FrameSet(self.frames[mask], self.success[mask], self.progress[mask],
-                        self.episode[mask])
+        return FrameSet(
+            self.frames[mask], self.success[mask], self.progress[mask], self.episode[mask]
+        )
 
 
 @dataclass(frozen=True)
@@ -183,7 +184,9 @@ def save_dataset(ds: DemoDataset, path: str | os.PathLike[str]) -> Path:
                 g.attrs["length"] = int(e.episode_length)
                 for name in _ARRAYS:
                     arr = getattr(e, name)
-                    comp = {"compression": "gzip", "compression_opts": 4} if name == "frames" else {}
+                    comp = (
+                        {"compression": "gzip", "compression_opts": 4} if name == "frames" else {}
+                    )
                     g.create_dataset(name, data=arr, **comp)
         os.replace(tmp, path)
     except BaseException:
@@ -209,12 +212,16 @@ def load_dataset(path: str | os.PathLike[str]) -> DemoDataset:
     with f:
         fmt = f.attrs.get("format")
         if fmt != FORMAT_NAME:
-            raise DatasetError(f"{str(path)!r} is not a visreward demonstration file "
-                               f"(format attribute {fmt!r}, expected {FORMAT_NAME!r})")
+            raise DatasetError(
+                f"{str(path)!r} is not a visreward demonstration file "
+                f"(format attribute {fmt!r}, expected {FORMAT_NAME!r})"
+            )
         version = int(f.attrs.get("format_version", -1))
         if version != FORMAT_VERSION:
-            raise DatasetError(f"{str(path)!r} has format version {version}; this visreward "
-                               f"reads version {FORMAT_VERSION}")
+            raise DatasetError(
+                f"{str(path)!r} has format version {version}; this visreward "
+                f"reads version {FORMAT_VERSION}"
+            )
         try:
             data = f["data"]
             n = int(data.attrs["num_episodes"])
@@ -222,13 +229,15 @@ def load_dataset(path: str | os.PathLike[str]) -> DemoDataset:
             for i in range(n):
                 g = data[f"demo_{i}"]
                 arrays = {name: np.asarray(g[name][()]) for name in _ARRAYS}
-                episodes.append(Episode(
-                    **arrays,
-                    seed=int(g.attrs["seed"]),
-                    kind=str(g.attrs["kind"]),
-                    episode_success=bool(g.attrs["success"]),
-                    episode_length=int(g.attrs["length"]),
-                ))
+                episodes.append(
+                    Episode(
+                        **arrays,
+                        seed=int(g.attrs["seed"]),
+                        kind=str(g.attrs["kind"]),
+                        episode_success=bool(g.attrs["success"]),
+                        episode_length=int(g.attrs["length"]),
+                    )
+                )
             return DemoDataset(
                 episodes=tuple(episodes),
                 task=json.loads(f.attrs["task"]),

@@ -13,8 +13,9 @@ _GREEN = (40, 200, 60)
 _RED = (220, 40, 40)
 
 
-def contact_sheet(ds: DemoDataset, max_episodes: int = 8, frames_per_episode: int = 10,
-                  border: int = 4) -> np.ndarray:
+def contact_sheet(
+    ds: DemoDataset, max_episodes: int = 8, frames_per_episode: int = 10, border: int = 4
+) -> np.ndarray:
     """(H', W', 3) uint8 image: one row per episode, frames evenly spaced in time.
 
     Each frame gets a green border when labelled success, red otherwise, and a caption
@@ -35,8 +36,11 @@ def contact_sheet(ds: DemoDataset, max_episodes: int = 8, frames_per_episode: in
             draw.rectangle([x0, y0, x0 + cell_w - 1, y0 + h + 2 * border - 1], fill=colour)
             sheet.paste(Image.fromarray(ep.frames[t]), (x0 + border, y0 + border))
             label = "S" if ep.success[t] else "F"
-            draw.text((x0 + 2, y0 + h + 2 * border),
-                      f"{ep.kind[0]}{r} t={t} {label} p={ep.progress[t]:.2f}", fill=(0, 0, 0))
+            draw.text(
+                (x0 + 2, y0 + h + 2 * border),
+                f"{ep.kind[0]}{r} t={t} {label} p={ep.progress[t]:.2f}",
+                fill=(0, 0, 0),
+            )
     return np.asarray(sheet)
 
 

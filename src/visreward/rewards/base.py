@@ -70,8 +70,12 @@ for _spec in (
     RewardSpec("sparse", False, description="oracle: 0 on success, -1 otherwise (Table 1)"),
     RewardSpec("visual-dense", True, description="2P - 1 from the success classifier"),
     RewardSpec("visual-sparse", True, description="0 if P >= 0.5 else -1"),
-    RewardSpec("visual-progress", True, head="progress",
-               description="T-CNN progress head - 1 (beyond the paper)"),
+    RewardSpec(
+        "visual-progress",
+        True,
+        head="progress",
+        description="T-CNN progress head - 1 (beyond the paper)",
+    ),
 ):
     REWARDS.register(_spec.name, _spec)
 

@@ -62,8 +62,9 @@ class TaskEnv(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
 class VisualReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
     """Replace the reward of a :class:`TaskEnv` by a visual reward of its frame."""
 
-    def __init__(self, env: gym.Env, classifier: FrameClassifier,
-                 reward: str | RewardSpec = "visual-dense") -> None:
+    def __init__(
+        self, env: gym.Env, classifier: FrameClassifier, reward: str | RewardSpec = "visual-dense"
+    ) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, classifier=classifier, reward=reward)
         gym.Wrapper.__init__(self, env)
         self.classifier = classifier
@@ -89,8 +90,9 @@ class VecVisualReward(VecEnvWrapper):
     into ``info``). Each ``info`` keeps the oracle fields and gains ``success_prob``.
     """
 
-    def __init__(self, venv: VecEnv, classifier: FrameClassifier,
-                 reward: str | RewardSpec = "visual-dense") -> None:
+    def __init__(
+        self, venv: VecEnv, classifier: FrameClassifier, reward: str | RewardSpec = "visual-dense"
+    ) -> None:
         super().__init__(venv)
         self.classifier = classifier
         self.spec_reward = get_reward(reward) if isinstance(reward, str) else reward

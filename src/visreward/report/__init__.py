@@ -1,0 +1,181 @@
+"""The study report: Tables 2 to 5 of the paper (as typeset), statistics, reward health.
+
+Reads stored results only (``results.csv``, classifier scores, curves); computes nothing
+that training did not store.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from visreward.report.curves import plot_curves
+from visreward.report.stats import reward_tests, rliable_estimates
+from visreward.report.tables import (
+    classifier_table,
+    gather_results,
+    latex,
+    markdown,
+    table4,
+    table5,
+)
+
+__all__ = ["gather_results", "write_report"]
+
+
+def _p(v: Any) -> str:
+    return "–" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.3g}"
+
+
+def _stats_section(df: pd.DataFrame) -> list[str]:
+    lines = [
+        "## Statistics",
+        "",
+        "Paired Wilcoxon signed-rank tests (scipy), pairs matched on "
+        "(task, algorithm, seed) for rewards and (task, reward, seed) for algorithms.",
+        "",
+        "| comparison | subset | n | mean A | mean B | p | note |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for t in reward_tests(df):
+        lines.append(
+            f"| {t['comparison']} | {t['subset']} | {t['n']} | {_p(t['mean_a'])} | "
+            f"{_p(t['mean_b'])} | {_p(t['p'])} | {t['warning']} |"
+        )
+    lines += [
+        "",
+        "Paper: dense vs sparse p = 1e-4 (with PPO), 6e-7 (without); visual dense vs "
+        "visual sparse p = 4e-4 (with), 0.016 (without); DDPG vs TD3 p = 0.236, DDPG vs "
+        "SAC p = 0.182.",
+        "",
+    ]
+    try:
+        est = rliable_estimates(df)
+    except Exception as exc:  # rliable needs >= 1 full (runs x tasks) matrix per reward
+        est = {}
+        lines.append(f"rliable estimates unavailable: {exc}")
+    if est:
+        lines += [
+            "IQM of success rate per reward (rliable, stratified bootstrap 95% CI):",
+            "",
+            "| reward | IQM | 95% CI | runs |",
+            "|---|---|---|---|",
+        ]
+        for k, v in est["iqm"].items():
+            lines.append(
+                f"| {k} | {v['point']:.3f} | [{v['ci_low']:.3f}, {v['ci_high']:.3f}] | "
+                f"{v['runs']} |"
+            )
+        if est["probability_of_improvement"]:
+            lines += ["", "| probability of improvement | point | 95% CI |", "|---|---|---|"]
+            for k, v in est["probability_of_improvement"].items():
+                lines.append(
+                    f"| {k} | {v['point']:.3f} | [{v['ci_low']:.3f}, {v['ci_high']:.3f}] |"
+                )
+    return [*lines, ""]
+
+
+def _health_section(df: pd.DataFrame) -> list[str]:
+    vis = df[df.reward.str.startswith("visual")]
+    if vis.empty:
+        return []
+    lines = [
+        "## Reward health of the visual runs",
+        "",
+        "Agreement of the visual reward's success decision (P >= 0.5) with the oracle's on "
+        "the states each policy visited during training; a flag marks a run whose learned "
+        "reward rose while its oracle success fell (the classifier being exploited).",
+        "",
+        "| run | agreement | exploitation suspected |",
+        "|---|---|---|",
+    ]
+    for _, r in vis.iterrows():
+        lines.append(
+            f"| {r.task}/{r.algo}/{r.reward}/seed{r.seed} | {_p(r.agreement)} | "
+            f"{'YES' if r.exploitation_suspected is True else 'no'} |"
+        )
+    return [*lines, ""]
+
+
+def _differences(df: pd.DataFrame) -> list[str]:
+    from visreward.report.paper import PAPER_TABLE4
+
+    out = []
+    for (task, algo, reward), g in df.groupby(["task", "algo", "reward"]):
+        ref = PAPER_TABLE4.get(str(task), {}).get(str(algo), {}).get(str(reward))
+        if ref is None:
+            continue
+        ours = 100 * g.success_rate.mean()
+        if abs(ours - ref[0]) >= 20:
+            out.append(
+                f"- {task}/{algo}/{reward}: ours {ours:.0f}% vs paper {ref[0]:.0f}% "
+                f"(our budget: {int(g.steps.mean())} steps; the paper's: "
+                f"{'2M' if task == 'pendulum' else '10M'})"
+            )
+    if not out:
+        return []
+    return ["## Where we differ from the paper (|difference| >= 20 points)", "", *out, ""]
+
+
+def write_report(root: str | Path) -> Path:
+    """Write ``report.md``, ``tables/*.tex`` and ``curves.png`` under the study folder."""
+    from visreward.classifiers import table2_markdown
+
+    root = Path(root)
+    df = (
+        pd.read_csv(root / "results.csv")
+        if (root / "results.csv").exists()
+        else gather_results(root)
+    )
+    (root / "tables").mkdir(exist_ok=True)
+    meta = json.loads((root / "study.json").read_text()) if (root / "study.json").exists() else {}
+    lines = [
+        f"# visreward study report: {meta.get('config', {}).get('name', root.name)}",
+        "",
+        f"git commit {meta.get('git_commit', '?')}; {len(df)} finished runs. Numbers in "
+        "brackets are the paper's (2M / 10M steps, 1000 test episodes): a reference to "
+        "compare with, not a target.",
+        "",
+    ]
+    clf = classifier_table(root)
+    if clf:
+        lines += [
+            "## Table 2: success classifiers on the test demonstrations",
+            "",
+            table2_markdown(clf),
+        ]
+    curves = plot_curves(root, root / "curves.png")
+    if curves is not None:
+        lines += [
+            "## Table 3: learning curves (oracle success rate)",
+            "",
+            "![learning curves](curves.png)",
+            "",
+        ]
+    if len(df):
+        h4, r4 = table4(df)
+        lines += [
+            "## Table 4: success rate and mean episode length (mean ± std over seeds)",
+            "",
+            markdown(h4, r4),
+        ]
+        (root / "tables" / "table4.tex").write_text(latex(h4, r4, "Performance of DRL agents"))
+        h5, r5 = table5(df)
+        lines += ["## Table 5: training and test times, oracle vs visual", "", markdown(h5, r5)]
+        (root / "tables" / "table5.tex").write_text(latex(h5, r5, "Training and test times"))
+        lines += _stats_section(df) + _health_section(df) + _differences(df)
+        lines += [
+            "## CNN vs T-CNN downstream",
+            "",
+            "Only the classifier named by `reward_classifier` rewarded agents in this "
+            "study; a study with agents rewarded by both is needed for this comparison.",
+            "",
+        ]
+    tmp = root / ".report.md.tmp"
+    tmp.write_text("\n".join(lines))
+    tmp.replace(root / "report.md")
+    return root / "report.md"

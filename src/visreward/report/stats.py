@@ -1,0 +1,112 @@
+"""Statistics of a study through scipy (paired Wilcoxon) and rliable (IQM, intervals)."""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+MIN_N_WILCOXON = 6
+"""With fewer than 6 pairs, an exact two-sided Wilcoxon test cannot reach p < 0.05."""
+
+
+def paired(
+    df: pd.DataFrame, column: str, a: str, b: str, by: str, keys: tuple[str, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Success rates of ``a`` and ``b`` (values of ``column``) paired on ``keys``."""
+    left = df[df[column] == a].set_index(list(keys))[by]
+    right = df[df[column] == b].set_index(list(keys))[by]
+    common = left.index.intersection(right.index)
+    return left.loc[common].to_numpy(float), right.loc[common].to_numpy(float)
+
+
+def wilcoxon(x: np.ndarray, y: np.ndarray) -> dict[str, Any]:
+    """Paired two-sided Wilcoxon signed-rank test, with n and a small-n warning."""
+    n = len(x)
+    out: dict[str, Any] = {
+        "n": n,
+        "mean_a": float(np.mean(x)) if n else None,
+        "mean_b": float(np.mean(y)) if n else None,
+        "p": None,
+        "statistic": None,
+        "warning": "",
+    }
+    if n == 0:
+        out["warning"] = "no pairs"
+        return out
+    if np.allclose(x, y):
+        out["warning"] = "all pairs equal: the test is undefined"
+        return out
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = stats.wilcoxon(x, y)
+    out["p"], out["statistic"] = float(res.pvalue), float(res.statistic)
+    if n < MIN_N_WILCOXON:
+        out["warning"] = f"n={n} < {MIN_N_WILCOXON}: cannot reach p < 0.05"
+    return out
+
+
+def reward_tests(df: pd.DataFrame) -> list[dict[str, Any]]:
+    """The paper's comparisons: dense vs sparse and visual dense vs visual sparse (with and
+    without PPO), paired on (task, algorithm, seed); algorithm ranking paired on (task,
+    reward, seed)."""
+    out = []
+    for a, b in (("dense", "sparse"), ("visual-dense", "visual-sparse"), ("dense", "visual-dense")):
+        for label, sub in (("with PPO", df), ("without PPO", df[df.algo != "ppo"])):
+            x, y = paired(sub, "reward", a, b, "success_rate", ("task", "algo", "seed"))
+            out.append({"comparison": f"{a} vs {b}", "subset": label, **wilcoxon(x, y)})
+    for a, b in (("ddpg", "td3"), ("ddpg", "sac"), ("sac", "td3")):
+        x, y = paired(df, "algo", a, b, "success_rate", ("task", "reward", "seed"))
+        out.append({"comparison": f"{a} vs {b}", "subset": "all rewards", **wilcoxon(x, y)})
+    return out
+
+
+def rliable_estimates(df: pd.DataFrame, reps: int = 2000, seed: int = 0) -> dict[str, Any]:
+    """IQM of success rate per reward with stratified-bootstrap 95% CIs, and probabilities
+    of improvement, via rliable. Score matrices are (runs = algorithm x seed, tasks)."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    tasks = sorted(set(df.task))
+    scores: dict[str, np.ndarray] = {}
+    for reward, g in df.groupby("reward"):
+        piv = g.pivot_table(index=["algo", "seed"], columns="task", values="success_rate")
+        piv = piv.reindex(columns=tasks).dropna()
+        if len(piv):
+            scores[str(reward)] = piv.to_numpy(float)
+    if not scores:
+        return {}
+    np.random.seed(seed)
+    iqm = {k: v for k, v in scores.items() if v.shape[0] >= 1}
+    point, ci = rly.get_interval_estimates(
+        iqm, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps
+    )
+    out: dict[str, Any] = {
+        "iqm": {
+            k: {
+                "point": float(point[k][0]),
+                "ci_low": float(ci[k][0][0]),
+                "ci_high": float(ci[k][1][0]),
+                "runs": int(scores[k].shape[0]),
+            }
+            for k in point
+        }
+    }
+    poi = {}
+    for a, b in (("dense", "sparse"), ("visual-dense", "visual-sparse"), ("dense", "visual-dense")):
+        if a in scores and b in scores and scores[a].shape == scores[b].shape:
+            pairs = {f"{a},{b}": (scores[a], scores[b])}
+            p, c = rly.get_interval_estimates(
+                pairs, metrics.probability_of_improvement, reps=min(reps, 1000)
+            )
+            k = f"{a},{b}"
+            poi[f"P({a} > {b})"] = {
+                "point": float(np.ravel(p[k])[0]),
+                "ci_low": float(np.ravel(c[k][0])[0]),
+                "ci_high": float(np.ravel(c[k][1])[0]),
+            }
+    out["probability_of_improvement"] = poi
+    return out

@@ -1,0 +1,176 @@
+"""Gathering stored results into one table, and the report's tables (Markdown + LaTeX)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from visreward.report.paper import PAPER_TABLE4, PAPER_TABLE5_TEST_MS
+
+RESULT_COLUMNS = (
+    "task",
+    "algo",
+    "reward",
+    "seed",
+    "steps",
+    "success_rate",
+    "mean_episode_length",
+    "test_ms_per_step",
+    "train_wall_s",
+    "steps_per_s",
+    "agreement",
+    "exploitation_suspected",
+    "classifier",
+)
+
+
+def gather_results(root: str | Path) -> pd.DataFrame:
+    """Every ``runs/**/result.json`` of a study into ``results.csv`` (written atomically)."""
+    root = Path(root)
+    rows = []
+    for p in sorted((root / "runs").glob("**/result.json")):
+        r = json.loads(p.read_text())
+        s, ev, tr = r["spec"], r["eval"], r["train"]
+        health = tr.get("health") or {}
+        rows.append(
+            {
+                "task": s["task"],
+                "algo": s["algo"],
+                "reward": s["reward"],
+                "seed": s["seed"],
+                "steps": tr["steps"],
+                "success_rate": ev["success_rate"],
+                "mean_episode_length": ev["mean_episode_length"],
+                "test_ms_per_step": ev["test_ms_per_step"],
+                "train_wall_s": tr["wall_s"],
+                "steps_per_s": tr["steps_per_s"],
+                "agreement": health.get("agreement"),
+                "exploitation_suspected": health.get("exploitation_suspected"),
+                "classifier": Path(s["classifier"]).stem if s.get("classifier") else "",
+            }
+        )
+    df = pd.DataFrame(rows, columns=list(RESULT_COLUMNS))
+    tmp = root / ".results.csv.tmp"
+    df.to_csv(tmp, index=False)
+    tmp.replace(root / "results.csv")
+    return df
+
+
+def _ms(values: pd.Series, pct: bool = False) -> str:
+    v = values.dropna().to_numpy(dtype=float)
+    if v.size == 0:
+        return "–"
+    k = 100.0 if pct else 1.0
+    if v.size == 1:
+        return f"{k * v[0]:.1f}{'%' if pct else ''}"
+    return f"{k * v.mean():.1f} ± {k * v.std(ddof=0):.1f}{'%' if pct else ''}"
+
+
+def table4(df: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
+    """Success rate and mean episode length per task x algorithm x reward (mean ± std over
+    seeds, paper value in brackets), then the paper's Avg. and Std. rows over cells."""
+    rewards = [
+        r
+        for r in ("dense", "sparse", "visual-dense", "visual-sparse", "visual-progress")
+        if r in set(df.reward)
+    ]
+    head = ["Task", "Agent"] + [f"{r} {c}" for r in rewards for c in ("success", "length")]
+    rows = []
+    cell_means: dict[str, list[tuple[float, float]]] = {r: [] for r in rewards}
+    for (task, algo), g in df.groupby(["task", "algo"], sort=False):
+        row = [str(task), str(algo).upper()]
+        for r in rewards:
+            gr = g[g.reward == r]
+            ref = PAPER_TABLE4.get(str(task), {}).get(str(algo), {}).get(r)
+            sr, ln = _ms(gr.success_rate, pct=True), _ms(gr.mean_episode_length)
+            if ref is not None:
+                sr, ln = f"{sr} [{ref[0]:.0f}%]", f"{ln} [{ref[1]:.1f}]"
+            row += [sr, ln]
+            if len(gr):
+                cell_means[r].append((gr.success_rate.mean(), gr.mean_episode_length.mean()))
+        rows.append(row)
+    for label, fn in (("Avg.", np.mean), ("Std.", np.std)):
+        row = [label, ""]
+        for r in rewards:
+            cm = np.array(cell_means[r]) if cell_means[r] else np.zeros((0, 2))
+            row += [f"{100 * fn(cm[:, 0]):.1f}%", f"{fn(cm[:, 1]):.1f}"] if len(cm) else ["–", "–"]
+        rows.append(row)
+    return head, rows
+
+
+def table5(df: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
+    """Training wall time and test ms per step, oracle vs visual, and visual / oracle."""
+    head = [
+        "Task",
+        "Agent",
+        "train oracle [min]",
+        "train visual [min]",
+        "ratio",
+        "test oracle [ms/step]",
+        "test visual [ms/step]",
+        "ratio",
+        "paper test [ms/step]",
+    ]
+    rows = []
+    visual = df.reward.str.startswith("visual")
+    for (task, algo), g in df.groupby(["task", "algo"], sort=False):
+        o, v = g[~visual.loc[g.index]], g[visual.loc[g.index]]
+        to, tv = o.train_wall_s.mean() / 60, v.train_wall_s.mean() / 60
+        so, sv = o.test_ms_per_step.mean(), v.test_ms_per_step.mean()
+        ref = PAPER_TABLE5_TEST_MS.get(str(task), {}).get(str(algo))
+        rows.append(
+            [
+                str(task),
+                str(algo).upper(),
+                f"{to:.2f}",
+                f"{tv:.2f}",
+                f"{tv / to:.2f}" if to and tv == tv else "–",
+                f"{so:.2f}",
+                f"{sv:.2f}",
+                f"{sv / so:.2f}" if so and sv == sv else "–",
+                f"{ref[0]:.1f} / {ref[1]:.1f}" if ref else "–",
+            ]
+        )
+    return head, rows
+
+
+def markdown(head: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def latex(head: list[str], rows: list[list[str]], caption: str) -> str:
+    def esc(s: str) -> str:
+        return (
+            s.replace("\\", "\\textbackslash{}")
+            .replace("%", "\\%")
+            .replace("_", "\\_")
+            .replace("&", "\\&")
+            .replace("±", "$\\pm$")
+            .replace("#", "\\#")
+        )
+
+    cols = "|" + "c|" * len(head)
+    body = [" & ".join(esc(h) for h in head) + " \\\\ \\hline"]
+    body += [" & ".join(esc(c) for c in r) + " \\\\" for r in rows]
+    return (
+        "\\begin{table}[t]\n\\caption{" + esc(caption) + "}\n\\begin{center}\n"
+        "\\begin{tabular}{"
+        + cols
+        + "}\n\\hline\n"
+        + "\n".join(body)
+        + "\n\\hline\n\\end{tabular}\n\\end{center}\n\\end{table}\n"
+    )
+
+
+def classifier_table(root: Path) -> dict[str, dict[str, Any]]:
+    out: dict[str, dict[str, Any]] = {}
+    for p in sorted((root / "classifiers").glob("*.json")):
+        m = json.loads(p.read_text())
+        out.setdefault(m["task"], {})[m["arch"]] = m
+    return out

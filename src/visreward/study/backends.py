@@ -1,0 +1,131 @@
+"""Backends run study units: a local process pool or Ray tasks, behind one interface."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from typing import Any, Protocol
+
+from visreward.errors import ConfigError, SetupError
+
+Event = Callable[[str, dict[str, Any], Any], None]
+"""on_event(kind, item, payload): kind is "running", "done" (payload: result) or
+"failed" (payload: the exception)."""
+
+
+class Backend(Protocol):
+    def run(
+        self,
+        fn: Callable[[dict[str, Any]], dict[str, Any]],
+        items: list[dict[str, Any]],
+        on_event: Event,
+    ) -> None: ...
+
+
+def threads_per_worker(workers: int) -> int:
+    """Torch threads per worker so that N workers do not oversubscribe the cores."""
+    return max(1, (os.cpu_count() or 1) // max(workers, 1))
+
+
+class LocalBackend:
+    """One run per process in a pool of ``workers`` (spawned: no GL state is inherited)."""
+
+    def __init__(self, workers: int = 1) -> None:
+        if workers < 1:
+            raise ConfigError(f"workers must be >= 1, got {workers}")
+        self.workers = workers
+
+    def run(
+        self,
+        fn: Callable[[dict[str, Any]], dict[str, Any]],
+        items: list[dict[str, Any]],
+        on_event: Event,
+    ) -> None:
+        if not items:
+            return
+        ctx = mp.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx) as pool:
+            futures: dict[Future[dict[str, Any]], dict[str, Any]] = {
+                pool.submit(fn, it): it for it in items
+            }
+            reported: set[int] = set()
+            pending = set(futures)
+            while pending:
+                for f in pending:
+                    if id(f) not in reported and f.running():
+                        reported.add(id(f))
+                        on_event("running", futures[f], None)
+                finished, pending = wait(pending, timeout=2.0, return_when=FIRST_COMPLETED)
+                for f in finished:
+                    exc = f.exception()
+                    if exc is None:
+                        on_event("done", futures[f], f.result())
+                    else:
+                        on_event("failed", futures[f], exc)
+
+
+class RayBackend:
+    """Each run a Ray task with its resources, retried by Ray if its worker or node dies.
+
+    Results are written by the task into the study folder, which must be on storage that
+    every node sees (e.g. an NFS mount given as ``--out``).
+    """
+
+    def __init__(
+        self,
+        address: str | None = None,
+        num_cpus: float = 1,
+        num_gpus: float = 0,
+        max_retries: int = 2,
+        init_kwargs: dict[str, Any] | None = None,
+    ) -> None:
+        try:
+            import ray
+        except ImportError:
+            raise SetupError(
+                "the ray backend needs Ray: .venv/bin/pip install -e '.[ray]'"
+            ) from None
+        self.ray = ray
+        self.options = {"num_cpus": num_cpus, "num_gpus": num_gpus, "max_retries": max_retries}
+        if not ray.is_initialized():
+            ray.init(address=address, **(init_kwargs or {}))
+
+    def run(
+        self,
+        fn: Callable[[dict[str, Any]], dict[str, Any]],
+        items: list[dict[str, Any]],
+        on_event: Event,
+    ) -> None:
+        ray = self.ray
+        remote = ray.remote(**self.options)(fn)
+        refs = {remote.remote(it): it for it in items}
+        for it in items:
+            on_event("running", it, None)
+        pending = list(refs)
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            for ref in ready:
+                try:
+                    on_event("done", refs[ref], ray.get(ref))
+                except Exception as exc:  # a task error, after Ray's retries
+                    on_event("failed", refs[ref], exc)
+
+
+def make_backend(
+    name: str,
+    workers: int = 1,
+    address: str | None = None,
+    resources: dict[str, float] | None = None,
+    max_retries: int = 2,
+    init_kwargs: dict[str, Any] | None = None,
+) -> Backend:
+    res = resources or {}
+    if name == "local":
+        return LocalBackend(workers)
+    if name == "ray":
+        return RayBackend(
+            address, res.get("num_cpus", 1), res.get("num_gpus", 0), max_retries, init_kwargs
+        )
+    raise ConfigError(f"unknown backend {name!r}; allowed: local, ray")

@@ -1,0 +1,187 @@
+"""Study configuration: a YAML file (or a shipped preset), validated on load.
+
+Every bad key or value is named in one :class:`~visreward.errors.ConfigError` before any
+work starts. Presets ship in ``visreward/configs/studies/<name>.yaml``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from visreward.errors import ConfigError
+
+PRESETS = ("quick", "reduced", "paper")
+BACKENDS = ("local", "ray")
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """A grid of tasks x algorithms x rewards x seeds and what it needs.
+
+    Attributes:
+        name: the study's name.
+        tasks, algorithms, rewards: registry names.
+        seeds: agent seeds.
+        steps: environment steps per task (``{task: steps}``).
+        eval_episodes: test episodes per trained agent (paper: 1000).
+        curve_every, curve_episodes: learning-curve interval and its oracle episodes.
+        checkpoint_every: steps between agent checkpoints.
+        classifiers: architectures trained and scored on every task (Table 2).
+        reward_classifier: the architecture whose probability is the visual reward.
+        demos_train, demos_test: expert demonstrations per task (paper: 10 and 10).
+        classifier_train: options passed to ``train_classifier`` (epochs, ...).
+        overrides: hyperparameter overrides per algorithm (``{algo: {key: value}}``).
+        backend: "local" or "ray"; workers: parallel runs (local).
+        resources: per run, ``num_cpus`` and ``num_gpus`` (Ray).
+        max_retries: Ray retries of a run whose worker or node died.
+    """
+
+    name: str
+    tasks: tuple[str, ...]
+    algorithms: tuple[str, ...]
+    rewards: tuple[str, ...]
+    seeds: tuple[int, ...]
+    steps: dict[str, int]
+    eval_episodes: int = 1000
+    curve_every: int = 10000
+    curve_episodes: int = 10
+    checkpoint_every: int = 20000
+    classifiers: tuple[str, ...] = ("cnn", "tcnn")
+    reward_classifier: str = "tcnn"
+    demos_train: int = 10
+    demos_test: int = 10
+    classifier_train: dict[str, Any] = field(default_factory=dict)
+    overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
+    backend: str = "local"
+    workers: int = 1
+    resources: dict[str, float] = field(default_factory=lambda: {"num_cpus": 1, "num_gpus": 0})
+    max_retries: int = 2
+
+    def to_dict(self) -> dict[str, Any]:
+        return json.loads(json.dumps(asdict(self)))
+
+    def digest(self, *keys: str) -> str:
+        """A short hash of the named fields (all when none): decides whether a stage's
+        outputs still match the config."""
+        d = self.to_dict()
+        sub = {k: d[k] for k in keys} if keys else d
+        return hashlib.sha256(json.dumps(sub, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _check(d: dict[str, Any]) -> list[str]:
+    from visreward.agents.algos import ALGORITHMS
+    from visreward.classifiers import ARCHITECTURES
+    from visreward.rewards import REWARDS
+    from visreward.tasks import TASKS
+
+    errors: list[str] = []
+    known = set(StudyConfig.__dataclass_fields__)
+    for k in d:
+        if k not in known:
+            import difflib
+
+            close = difflib.get_close_matches(k, known, n=1)
+            errors.append(
+                f"unknown key {k!r}" + (f" (did you mean {close[0]!r}?)" if close else "")
+            )
+    for key in ("name", "tasks", "algorithms", "rewards", "seeds", "steps"):
+        if key not in d:
+            errors.append(f"missing key {key!r}")
+    for key, reg in (
+        ("tasks", TASKS),
+        ("algorithms", ALGORITHMS),
+        ("rewards", REWARDS),
+        ("classifiers", ARCHITECTURES),
+    ):
+        vals = d.get(key, [])
+        if not isinstance(vals, list) or not vals:
+            if key in d:
+                errors.append(f"{key} must be a non-empty list, got {vals!r}")
+            continue
+        for v in vals:
+            if v not in reg:
+                errors.append(f"{key}: unknown {reg.kind} {v!r} (allowed: {', '.join(reg)})")
+    seeds = d.get("seeds", [])
+    bad_seeds = not (isinstance(seeds, list) and seeds and all(isinstance(s, int) for s in seeds))
+    if bad_seeds and "seeds" in d:
+        errors.append(f"seeds must be a non-empty list of integers, got {seeds!r}")
+    steps = d.get("steps", {})
+    if not isinstance(steps, dict):
+        errors.append(f"steps must map task -> steps, got {steps!r}")
+    else:
+        for t in d.get("tasks", []) or []:
+            if t not in steps:
+                errors.append(f"steps: no budget for task {t!r}")
+        for t, n in steps.items():
+            if not isinstance(n, int) or n <= 0:
+                errors.append(f"steps[{t!r}] must be a positive integer, got {n!r}")
+    for key in (
+        "eval_episodes",
+        "curve_every",
+        "curve_episodes",
+        "checkpoint_every",
+        "demos_train",
+        "demos_test",
+        "workers",
+    ):
+        if key in d and (not isinstance(d[key], int) or isinstance(d[key], bool) or d[key] < 1):
+            errors.append(f"{key} must be a positive integer, got {d[key]!r}")
+    if "max_retries" in d and (not isinstance(d["max_retries"], int) or d["max_retries"] < 0):
+        errors.append(f"max_retries must be an integer >= 0, got {d['max_retries']!r}")
+    if d.get("backend", "local") not in BACKENDS:
+        errors.append(f"backend must be one of {', '.join(BACKENDS)}, got {d.get('backend')!r}")
+    rc = d.get("reward_classifier", "tcnn")
+    if rc not in (d.get("classifiers") or ["cnn", "tcnn"]):
+        errors.append(
+            f"reward_classifier {rc!r} must be one of classifiers "
+            f"{d.get('classifiers', ['cnn', 'tcnn'])}"
+        )
+    ov = d.get("overrides", {})
+    if not isinstance(ov, dict) or not all(isinstance(v, dict) for v in ov.values()):
+        errors.append(f"overrides must map algorithm -> {{key: value}}, got {ov!r}")
+    res = d.get("resources", {})
+    if not isinstance(res, dict) or set(res) - {"num_cpus", "num_gpus"}:
+        errors.append(f"resources takes num_cpus and num_gpus, got {res!r}")
+    return errors
+
+
+def parse_config(d: Any, source: str = "<dict>") -> StudyConfig:
+    if not isinstance(d, dict):
+        raise ConfigError(f"{source}: a study config must be a mapping, got {type(d).__name__}")
+    errors = _check(d)
+    if errors:
+        raise ConfigError(f"{source}: invalid study config:\n  - " + "\n  - ".join(errors))
+    d = dict(d)
+    for key in ("tasks", "algorithms", "rewards", "seeds", "classifiers"):
+        if key in d:
+            d[key] = tuple(d[key])
+    return StudyConfig(**d)
+
+
+def load_config(name_or_path: str, overrides: dict[str, Any] | None = None) -> StudyConfig:
+    """A preset name (``quick``, ``reduced``, ``paper``) or a YAML path, plus overrides."""
+    path = Path(name_or_path)
+    if name_or_path in PRESETS:
+        text = resources.files("visreward").joinpath(f"configs/studies/{name_or_path}.yaml")
+        raw, source = text.read_text(), f"preset {name_or_path!r}"
+    elif path.is_file():
+        raw, source = path.read_text(), str(path)
+    else:
+        raise ConfigError(
+            f"study config {name_or_path!r} is neither a preset "
+            f"({', '.join(PRESETS)}) nor an existing YAML file"
+        )
+    try:
+        d = yaml.safe_load(raw)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{source}: not valid YAML: {exc}") from None
+    if isinstance(d, dict) and overrides:
+        d = {**d, **overrides}
+    return parse_config(d, source)

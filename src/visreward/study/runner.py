@@ -1,0 +1,258 @@
+"""``visreward study run``: the stages in order, each skipped when its outputs match.
+
+Stages: demos -> classifiers -> classifier scores -> agents (train + evaluate, on a
+backend) -> results table -> report.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from visreward.agents.spec import RunSpec, write_json_atomic
+from visreward.errors import VisrewardError
+from visreward.provenance import provenance
+from visreward.rewards import get_reward
+from visreward.study.backends import make_backend, threads_per_worker
+from visreward.study.config import StudyConfig
+from visreward.study.store import Store
+from visreward.study.units import execute_run
+
+
+class StudyFailed(VisrewardError):
+    """Some runs failed; the others finished. The message names the failures."""
+
+
+def _log(msg: str) -> None:
+    print(f"[study {time.strftime('%H:%M:%S')}] {msg}", flush=True)
+
+
+def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
+    specs = []
+    for task in cfg.tasks:
+        for algo in cfg.algorithms:
+            for reward in cfg.rewards:
+                visual = get_reward(reward).visual
+                clf = str(store.classifier(task, cfg.reward_classifier)) if visual else None
+                for seed in cfg.seeds:
+                    specs.append(
+                        RunSpec(
+                            task=task,
+                            algo=algo,
+                            reward=reward,
+                            seed=seed,
+                            steps=cfg.steps[task],
+                            classifier=clf,
+                            overrides=dict(cfg.overrides.get(algo, {})),
+                            eval_every=min(cfg.curve_every, cfg.steps[task]),
+                            eval_episodes=cfg.curve_episodes,
+                            checkpoint_every=min(cfg.checkpoint_every, cfg.steps[task]),
+                        )
+                    )
+    return specs
+
+
+def stage_demos(cfg: StudyConfig, store: Store) -> None:
+    from visreward.demos.collect import TEST_SEED, TRAIN_SEED, collect
+    from visreward.demos.dataset import save_dataset
+    from visreward.tasks import get_task
+
+    for task in cfg.tasks:
+        for split, n, seed in (
+            ("train", cfg.demos_train, TRAIN_SEED),
+            ("test", cfg.demos_test, TEST_SEED),
+        ):
+            path = store.demos(task, split)
+            digest = f"{task}:{split}:{n}:{seed}"
+            if store.matches(path, digest):
+                _log(f"demos {task}/{split}: up to date, skipped")
+                continue
+            path.parent.mkdir(parents=True, exist_ok=True)
+            save_dataset(collect(get_task(task), n, seed), path)
+            store.stamp(path, digest)
+            _log(f"demos {task}/{split}: {n} episodes -> {path}")
+
+
+def stage_classifiers(cfg: StudyConfig, store: Store) -> dict[str, dict[str, Any]]:
+    """Train every architecture on every task, score it on the test demos (Table 2)."""
+    from visreward.classifiers import SuccessClassifier, evaluate_classifier, train_classifier
+    from visreward.demos.dataset import load_dataset
+
+    table: dict[str, dict[str, Any]] = {}
+    for task in cfg.tasks:
+        train = test = None
+        for arch in cfg.classifiers:
+            path, scores = store.classifier(task, arch), store.scores(task, arch)
+            train_digest = json.dumps(
+                [
+                    arch,
+                    cfg.classifier_train,
+                    (store.demos(task, "train").with_name(f"{task}-train.h5.hash").read_text()),
+                ]
+            )
+            if store.matches(path, train_digest) and scores.exists():
+                _log(f"classifier {task}/{arch}: up to date, skipped")
+                table.setdefault(task, {})[arch] = json.loads(scores.read_text())
+                continue
+            if train is None:
+                train = load_dataset(store.demos(task, "train"))
+                test = load_dataset(store.demos(task, "test"))
+            assert test is not None
+            t0 = time.perf_counter()
+            clf, _hist = train_classifier(train, arch, **cfg.classifier_train)
+            train_s = time.perf_counter() - t0
+            path.parent.mkdir(parents=True, exist_ok=True)
+            clf.save(path)
+            clf = SuccessClassifier.load(path)
+            metrics = evaluate_classifier(clf, test)
+            metrics["train_s"] = round(train_s, 1)
+            write_json_atomic(scores, metrics)
+            store.stamp(path, train_digest)
+            table.setdefault(task, {})[arch] = metrics
+            _log(
+                f"classifier {task}/{arch}: trained in {train_s:.0f} s, test acc "
+                f"{metrics['accuracy']:.3f} F1 {metrics['f1']:.3f}"
+            )
+    return table
+
+
+class Progress:
+    """The live display: runs done / running / failed / queued and the time left."""
+
+    def __init__(self, total: int, done: int, workers: int) -> None:
+        self.total, self.done, self.failed, self.running = total, done, 0, 0
+        self.workers = workers
+        self.t0 = time.perf_counter()
+        self.finished_here = 0
+
+    def line(self) -> str:
+        # a process pool hands a worker its next item early: at most `workers` really run
+        running = min(self.running, self.workers)
+        queued = self.total - self.done - self.failed - running
+        eta = "?"
+        if self.finished_here:
+            per = (time.perf_counter() - self.t0) / self.finished_here
+            left = (queued + running) * per
+            eta = f"{left / 60:.1f} min"
+        return (
+            f"runs: {self.done} done, {running} running, {self.failed} failed, "
+            f"{queued} queued; about {eta} left"
+        )
+
+
+def run_study(
+    cfg: StudyConfig,
+    out: str | Path,
+    *,
+    backend: str | None = None,
+    workers: int | None = None,
+    address: str | None = None,
+    ray_init: dict[str, Any] | None = None,
+) -> Path:
+    """Run every stage of ``cfg`` into ``out``; raise :class:`StudyFailed` naming failures."""
+    store = Store(Path(out))
+    store.root.mkdir(parents=True, exist_ok=True)
+    backend = backend or cfg.backend
+    workers = workers or cfg.workers
+    write_json_atomic(
+        store.root / "study.json",
+        {
+            "config": cfg.to_dict(),
+            "command": sys.argv,
+            "backend": backend,
+            "workers": workers,
+            **provenance(),
+        },
+    )
+    _log(
+        f"{cfg.name}: {len(cfg.tasks)} tasks x {len(cfg.algorithms)} algorithms x "
+        f"{len(cfg.rewards)} rewards x {len(cfg.seeds)} seeds -> {store.root}"
+    )
+    stage_demos(cfg, store)
+    stage_classifiers(cfg, store)
+
+    specs = run_specs(cfg, store)
+    todo = [s for s in specs if store.state(s.slug) != "done"]
+    prog = Progress(len(specs), len(specs) - len(todo), workers)
+    if todo:
+        _log(
+            f"agents: {len(todo)} to run ({prog.done} already done) on {backend} "
+            f"with {workers} worker(s)"
+        )
+    items = [
+        {
+            "spec": s.to_dict(),
+            "run_dir": str(store.run_dir(s.slug)),
+            "root": str(store.root),
+            "eval_episodes": cfg.eval_episodes,
+            "torch_threads": threads_per_worker(workers),
+        }
+        for s in todo
+    ]
+    failures: list[str] = []
+
+    def on_event(kind: str, item: dict[str, Any], payload: Any) -> None:
+        slug = RunSpec.from_dict(item["spec"]).slug
+        if kind == "running":
+            prog.running += 1
+            _log(f"start {slug} | {prog.line()}")
+            return
+        prog.running -= 1
+        prog.finished_here += 1
+        if kind == "done":
+            prog.done += 1
+            ev = payload["eval"]
+            _log(
+                f"done  {slug}: success {ev['success_rate']:.0%}, length "
+                f"{ev['mean_episode_length']:.1f} | {prog.line()}"
+            )
+        else:
+            prog.failed += 1
+            failures.append(slug)
+            if not (store.run_dir(slug) / "failed.json").exists():
+                store.record_failure(slug, payload)
+            _log(f"FAILED {slug}: {payload} | {prog.line()}")
+
+    if items:
+        be = make_backend(backend, workers, address, cfg.resources, cfg.max_retries, ray_init)
+        be.run(execute_run, items, on_event)
+
+    from visreward.report import gather_results, write_report
+
+    gather_results(store.root)
+    report = write_report(store.root)
+    _log(f"report: {report}")
+    if failures:
+        raise StudyFailed(
+            f"{len(failures)} run(s) failed (tracebacks in their failed.json): "
+            + ", ".join(failures)
+        )
+    return report
+
+
+def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
+    """The runs' states from the files alone."""
+    store = Store(Path(out))
+    meta = store.root / "study.json"
+    if cfg is None:
+        if not meta.exists():
+            raise VisrewardError(f"{str(out)!r} is not a study folder (no study.json)")
+        from visreward.study.config import parse_config
+
+        cfg = parse_config(json.loads(meta.read_text())["config"], str(meta))
+    counts = {"done": 0, "started": 0, "failed": 0, "queued": 0}
+    lines = []
+    for s in run_specs(cfg, store):
+        st = store.state(s.slug)
+        counts[st] += 1
+        if st in ("started", "failed"):
+            lines.append(f"  {st:8s} {s.slug}")
+    head = (
+        f"{cfg.name}: {counts['done']} done, {counts['started']} started (running or "
+        f"interrupted), {counts['failed']} failed, {counts['queued']} queued "
+        f"of {sum(counts.values())} runs"
+    )
+    return "\n".join([head, *lines])

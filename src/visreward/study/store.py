@@ -1,0 +1,84 @@
+"""The resumable study store: one folder per stage output and per run.
+
+Layout under the study folder::
+
+    study.json                         the config and provenance of the last invocation
+    demos/<task>-train.h5, -test.h5    + <name>.hash: the config hash that made them
+    classifiers/<task>-<arch>.pt       + .json (scores on the test demos) + .hash
+    runs/<task>/<algo>/<reward>/seed<N>/   a training run folder (see agents.train)
+        result.json                    written last and atomically: the finished run
+        failed.json                    the traceback of a failed attempt
+    results.csv                        all results in one table (the report reads it)
+    report.md, tables/*.tex, curves.png
+"""
+
+from __future__ import annotations
+
+import json
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from visreward.agents.spec import write_json_atomic
+
+
+@dataclass(frozen=True)
+class Store:
+    root: Path
+
+    def demos(self, task: str, split: str) -> Path:
+        return self.root / "demos" / f"{task}-{split}.h5"
+
+    def classifier(self, task: str, arch: str) -> Path:
+        return self.root / "classifiers" / f"{task}-{arch}.pt"
+
+    def scores(self, task: str, arch: str) -> Path:
+        return self.root / "classifiers" / f"{task}-{arch}.json"
+
+    def run_dir(self, slug: str) -> Path:
+        return self.root / "runs" / slug
+
+    # -- stage hashes -------------------------------------------------------------------
+    @staticmethod
+    def matches(path: Path, digest: str) -> bool:
+        h = path.with_name(path.name + ".hash")
+        return path.exists() and h.exists() and h.read_text().strip() == digest
+
+    @staticmethod
+    def stamp(path: Path, digest: str) -> None:
+        h = path.with_name(path.name + ".hash")
+        tmp = h.with_name(h.name + ".tmp")
+        tmp.write_text(digest)
+        tmp.replace(h)
+
+    # -- runs ---------------------------------------------------------------------------
+    def result(self, slug: str) -> dict[str, Any] | None:
+        p = self.run_dir(slug) / "result.json"
+        return json.loads(p.read_text()) if p.exists() else None
+
+    def state(self, slug: str) -> str:
+        """'done', 'failed', 'started' (has files, no result) or 'queued'."""
+        d = self.run_dir(slug)
+        if (d / "result.json").exists():
+            return "done"
+        if (d / "failed.json").exists():
+            return "failed"
+        if d.exists() and any(d.iterdir()):
+            return "started"
+        return "queued"
+
+    def record_failure(self, slug: str, exc: BaseException) -> None:
+        d = self.run_dir(slug)
+        d.mkdir(parents=True, exist_ok=True)
+        write_json_atomic(
+            d / "failed.json",
+            {
+                "slug": slug,
+                "error": f"{type(exc).__name__}: {exc}",
+                "traceback": "".join(traceback.format_exception(exc)),
+            },
+        )
+
+    def clear_failure(self, slug: str) -> None:
+        (self.run_dir(slug) / "failed.json").unlink(missing_ok=True)
