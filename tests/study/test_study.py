@@ -1,0 +1,119 @@
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import yaml
+
+from visreward.errors import ConfigError
+from visreward.study import load_config, parse_config
+
+from .conftest import TINY_OVERRIDES, cli, mtimes
+
+
+def test_presets_load():
+    quick = load_config("quick")
+    assert quick.tasks == ("pendulum",) and len(quick.rewards) == 4
+    paper = load_config("paper")
+    assert len(paper.tasks) * len(paper.algorithms) * len(paper.rewards) * len(paper.seeds) == 320
+    assert paper.steps["pendulum"] == 2_000_000 and paper.eval_episodes == 1000
+    reduced = load_config("reduced")
+    assert (len(reduced.tasks), len(reduced.algorithms), len(reduced.rewards)) == (4, 4, 4)
+    assert reduced.seeds == (0, 1)
+
+
+def test_config_errors_name_every_bad_value(tmp_path):
+    bad = {"name": "x", "tasks": ["pendulm"], "algorithms": ["sac", "a2c"], "rewards": ["dense"],
+           "seeds": [0], "steps": {"pendulm": -1}, "workrs": 2, "backend": "slurm"}
+    with pytest.raises(ConfigError) as err:
+        parse_config(bad)
+    msg = str(err.value)
+    for fragment in ("'pendulm'", "'a2c'", "steps['pendulm'] must be a positive integer",
+                     "unknown key 'workrs' (did you mean 'workers'?)", "'slurm'"):
+        assert fragment in msg, fragment
+    p = tmp_path / "s.yaml"
+    p.write_text("tasks: [pendulum\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_config(str(p))
+    with pytest.raises(ConfigError, match="neither a preset"):
+        load_config("quik")
+
+
+def test_quick_preset_end_to_end_via_cli(tmp_path, tiny_overrides):
+    out = tmp_path / "quick"
+    r = cli("study", "run", "quick", "--out", str(out), "--workers", "2", *tiny_overrides)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    report = (out / "report.md").read_text()
+    for heading in ("Table 2", "Table 3", "Table 4", "Table 5", "Statistics", "Reward health"):
+        assert heading in report
+    assert (out / "curves.png").exists() and (out / "tables" / "table4.tex").exists()
+    rows = (out / "results.csv").read_text().strip().splitlines()
+    assert len(rows) == 5  # header + 4 rewards
+    before = mtimes(out)
+    assert len(before) == 4
+    r2 = cli("study", "run", "quick", "--out", str(out), *tiny_overrides)
+    assert r2.returncode == 0, r2.stderr[-3000:]
+    assert "up to date, skipped" in r2.stdout and "agents:" not in r2.stdout
+    assert mtimes(out) == before
+    st = cli("study", "status", str(out))
+    assert "4 done" in st.stdout
+
+
+def test_kill_and_rerun_redoes_no_finished_run(tmp_path):
+    cfg = yaml.safe_load(open(load_config.__globals__["resources"].files("visreward")
+                              .joinpath("configs/studies/quick.yaml")))
+    cfg.update(rewards=["dense", "sparse"], workers=1)
+    for o in TINY_OVERRIDES:
+        k, _, v = o.partition("=")
+        cfg[k] = yaml.safe_load(v)
+    cfg["steps"] = {"pendulum": 1500}
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    out = tmp_path / "s"
+    proc = subprocess.Popen([sys.executable, "-m", "visreward.cli", "study", "run", str(path),
+                             "--out", str(out)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    runs = out / "runs" / "pendulum" / "sac"
+    deadline = time.time() + 300
+    try:
+        # wait until one run finished and the other has a checkpoint, then kill -9
+        while time.time() < deadline:
+            done = list(runs.glob("*/seed0/result.json"))
+            ckpts = [p for p in runs.glob("*/seed0/checkpoints/state.json")
+                     if not (p.parents[1] / "result.json").exists()]
+            if done and ckpts:
+                break
+            assert proc.poll() is None, "the study ended before it could be killed"
+            time.sleep(0.2)
+        else:
+            pytest.fail("timed out waiting for a finished run and a checkpoint")
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    before = mtimes(out)
+    assert len(before) == 1
+    r = cli("study", "run", str(path), "--out", str(out))
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    after = mtimes(out)
+    assert len(after) == 2
+    for k, v in before.items():
+        assert after[k] == v, f"{k} was redone"
+    resumed = [json.loads(p.read_text())["train"]["resumed_from"]
+               for p in runs.glob("*/seed0/result.json")]
+    assert max(resumed) > 0  # the interrupted run continued from its checkpoint
+    for p in out.rglob("*"):
+        assert not p.name.endswith(".tmp"), f"half-written file left: {p}"
+
+
+def test_failing_run_is_recorded_and_others_go_on(tmp_path, tiny_overrides):
+    out = tmp_path / "f"
+    r = cli("study", "run", "quick", "--out", str(out), *tiny_overrides,
+            "--override", "rewards=[dense, sparse]",
+            "--override", "overrides={sac: {learning_starts: 50, not_a_sac_option: 1}}")
+    assert r.returncode == 2
+    assert "2 run(s) failed" in r.stderr
+    failed = json.loads((out / "runs/pendulum/sac/dense/seed0/failed.json").read_text())
+    assert "not_a_sac_option" in failed["traceback"]
