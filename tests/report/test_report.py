@@ -1,0 +1,81 @@
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from visreward.report import gather_results, write_report
+from visreward.report.stats import reward_tests
+
+TASKS = ("pendulum", "reacher")
+ALGOS = ("ddpg", "td3", "sac", "ppo")
+REWARDS = ("dense", "sparse", "visual-dense", "visual-sparse")
+SEEDS = (0, 1)
+
+
+def known_success(task, algo, reward, seed):
+    """Deterministic, distinct values so that every pair differs."""
+    base = {"dense": 0.9, "sparse": 0.6, "visual-dense": 0.7, "visual-sparse": 0.4}[reward]
+    return round(base - 0.05 * ALGOS.index(algo) - 0.1 * TASKS.index(task) - 0.013 * seed
+                 - 0.001 * (ALGOS.index(algo) * 2 + seed) * (reward == "sparse"), 4)
+
+
+@pytest.fixture
+def store(tmp_path):
+    for t in TASKS:
+        for a in ALGOS:
+            for r in REWARDS:
+                for s in SEEDS:
+                    d = tmp_path / "runs" / t / a / r / f"seed{s}"
+                    d.mkdir(parents=True)
+                    sr = known_success(t, a, r, s)
+                    visual = r.startswith("visual")
+                    (d / "result.json").write_text(json.dumps({
+                        "spec": {"task": t, "algo": a, "reward": r, "seed": s, "steps": 1000,
+                                 "classifier": "x/pendulum-tcnn.pt" if visual else None},
+                        "train": {"steps": 1000, "wall_s": 120.0 if visual else 60.0,
+                                  "steps_per_s": 10.0,
+                                  "health": {"agreement": 0.9, "exploitation_suspected": False}
+                                  if visual else {}},
+                        "eval": {"success_rate": sr, "mean_episode_length": 100 * (1 - sr),
+                                 "test_ms_per_step": 3.0 if visual else 1.0}}))
+                    pd.DataFrame({"step": [500, 1000], "success_rate": [sr / 2, sr]}).to_csv(
+                        d / "curve.csv", index=False)
+    return tmp_path
+
+
+def test_table_cells_and_wilcoxon_match_scipy(store):
+    df = gather_results(store)
+    assert len(df) == len(TASKS) * len(ALGOS) * len(REWARDS) * len(SEEDS)
+    report = write_report(store).read_text()
+    # Table 4 cell: mean ± std over seeds, with the paper's value in brackets
+    vals = [100 * known_success("reacher", "td3", "sparse", s) for s in SEEDS]
+    cell = f"{np.mean(vals):.1f} ± {np.std(vals):.1f}% [8%]"
+    row = next(line for line in report.splitlines() if line.startswith("| reacher | TD3 |"))
+    assert cell in row
+    # Table 5: visual / oracle training-time ratio 2.00, test-time ratio 3.00
+    row5 = [line for line in report.splitlines() if line.startswith("| pendulum | SAC |")][-1]
+    assert "| 2.00 |" in row5 and "| 3.00 |" in row5
+    # Wilcoxon p-values computed independently with scipy
+    tests = {(t["comparison"], t["subset"]): t for t in reward_tests(df)}
+    for a, b in (("dense", "sparse"), ("visual-dense", "visual-sparse")):
+        for subset, algos in (("with PPO", ALGOS), ("without PPO", ALGOS[:3])):
+            x = [known_success(t, al, a, s) for t in TASKS for al in algos for s in SEEDS]
+            y = [known_success(t, al, b, s) for t in TASKS for al in algos for s in SEEDS]
+            got = tests[(f"{a} vs {b}", subset)]
+            assert got["n"] == len(x)
+            expect = stats.wilcoxon(x, y).pvalue
+            assert got["p"] == pytest.approx(expect, rel=1e-9)
+            assert f"{got['p']:.3g}" in report
+    assert "IQM" in report and "P(dense > sparse)" in report
+    assert (store / "curves.png").stat().st_size > 1000
+    assert "\\begin{tabular}" in (store / "tables" / "table4.tex").read_text()
+
+
+def test_small_n_warning():
+    df = pd.DataFrame({"task": ["pendulum"] * 4, "algo": ["sac"] * 4, "seed": [0, 1, 0, 1],
+                       "reward": ["dense", "dense", "sparse", "sparse"],
+                       "success_rate": [0.9, 0.8, 0.5, 0.4]})
+    t = next(t for t in reward_tests(df) if t["comparison"] == "dense vs sparse")
+    assert t["n"] == 2 and "cannot reach p < 0.05" in t["warning"]
