@@ -44,11 +44,11 @@ def test_ray_retries_a_task_whose_worker_died(local_ray):
 
 
 def test_study_on_ray_backend(local_ray, tmp_path):
+    import yaml
+
     from visreward.study import load_config, run_study
 
     from .conftest import TINY_OVERRIDES
-
-    import yaml
 
     ov = {k: yaml.safe_load(v) for k, _, v in (o.partition("=") for o in TINY_OVERRIDES)}
     ov["rewards"] = ["dense", "visual-dense"]

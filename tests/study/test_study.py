@@ -63,8 +63,10 @@ def test_quick_preset_end_to_end_via_cli(tmp_path, tiny_overrides):
 
 
 def test_kill_and_rerun_redoes_no_finished_run(tmp_path):
-    cfg = yaml.safe_load(open(load_config.__globals__["resources"].files("visreward")
-                              .joinpath("configs/studies/quick.yaml")))
+    from importlib import resources
+
+    text = resources.files("visreward").joinpath("configs/studies/quick.yaml").read_text()
+    cfg = yaml.safe_load(text)
     cfg.update(rewards=["dense", "sparse"], workers=1)
     for o in TINY_OVERRIDES:
         k, _, v = o.partition("=")
