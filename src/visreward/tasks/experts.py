@@ -177,7 +177,8 @@ class PusherExpert(_ExpertBase):
     and perpendicular to the object-to-goal direction ``u``, and keeps the prongs off the
     table; a computed-torque joint PD with velocity feed-forward tracks that solution.
 
-    Phases: go behind the object (above it when the straight path would hit it), then push
+    Phases: go behind the object (above it when the straight path would hit it; the choice is
+    latched until the bar is behind the object, so it cannot chatter), then push
     with the bar held at a fixed penetration ``PEN`` into the object, reduced near the goal
     in proportion to the signed distance left so the object stops on it. The object body is
     nearly massless, so MuJoCo makes its contacts extremely soft: the push force grows with
@@ -191,12 +192,12 @@ class PusherExpert(_ExpertBase):
     Z_PUSH = -0.275  # bar height when pushing (object spans -0.325..-0.225)
     GAP = 0.03  # clearance behind the object before the push starts
     CLEAR = 0.095  # bar paths closer than this to the object travel above it
-    PEN = 0.027  # target bar penetration into the (very soft) object contact
+    PEN = 0.029  # target bar penetration into the (very soft) object contact
     PEN_OFFSET = 0.006  # the contact margin pushes even at zero penetration
     PEN_GAIN = 3.0  # penetration per metre left to the goal, near the goal
     FREEZE = 0.015  # stop re-aiming the push this close to the goal
     SPEED = 2.0  # Cartesian reference speed limit [m/s]
-    S_MAX = 0.03  # contact offset along the bar (prongs sit at +-0.1)
+    S_MAX = 0.09  # contact offset along the bar (prongs sit at +-0.1)
     WN = 16.0  # joint PD natural frequency [rad/s]
     DT = 0.05
 
@@ -214,6 +215,7 @@ class PusherExpert(_ExpertBase):
         self._ref = u.data.xpos[self._tip].copy()
         self._phase = "approach"
         self._dir = self._direction(u)
+        self._over = True  # travel above the object until behind it
 
     def _y_axis(self, data: Any) -> np.ndarray:
         return data.xmat[self._tip].reshape(3, 3)[:, 1]
@@ -275,10 +277,15 @@ class PusherExpert(_ExpertBase):
             self._phase = "approach"  # passed through or slipped off: go round again
             self._dir = self._direction(u)
             d3 = self._dir
+            self._over = True
         if self._phase == "approach":
             behind = obj - (self.CONTACT + self.GAP) * d3
-            clear = _segment_distance(obj[:2], point[:2], behind[:2]) > self.CLEAR
-            desired = np.array([behind[0], behind[1], self.Z_PUSH if clear else self.Z_HIGH])
+            if self._over and (
+                np.linalg.norm(point[:2] - behind[:2]) < 0.02
+                or _segment_distance(obj[:2], point[:2], behind[:2]) > self.CLEAR
+            ):
+                self._over = False  # latched: descend once behind (or on a clear path)
+            desired = np.array([behind[0], behind[1], self.Z_HIGH if self._over else self.Z_PUSH])
             if np.linalg.norm(point[:2] - behind[:2]) < 0.02 and abs(tip[2] - self.Z_PUSH) < 0.015:
                 self._phase = "push"
         if self._phase == "push":
