@@ -188,6 +188,7 @@ def save_dataset(ds: DemoDataset, path: str | os.PathLike[str]) -> Path:
                         {"compression": "gzip", "compression_opts": 4} if name == "frames" else {}
                     )
                     g.create_dataset(name, data=arr, **comp)
+        os.chmod(tmp, 0o644)  # mkstemp makes 0600
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
