@@ -296,6 +296,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--eval-episodes", type=_positive_int, default=10)
     t.add_argument("--checkpoint-every", type=_positive_int, default=10000)
     t.add_argument("--threshold", type=float, default=None)
+    t.add_argument("--torch-threads", type=_positive_int, default=1,
+                   help="PyTorch threads (1 is fastest for SB3's small networks)")
     t.add_argument("--quiet", action="store_true")
     t.add_argument("set", nargs="*", metavar="key=value", help="hyperparameter overrides")
     t.set_defaults(func=_cmd_train)
