@@ -1,0 +1,84 @@
+"""Training: learns a synthetic task, splits by episode, is deterministic, respects limits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from visreward.classifiers import (
+    SuccessClassifier,
+    TrainHistory,
+    evaluate_classifier,
+    split_by_episode,
+    train_classifier,
+)
+from visreward.demos.dataset import DemoDataset
+from visreward.errors import ConfigError, DatasetError
+
+from .helpers import FAST_TRAIN, TINY_FAST, make_dataset
+
+
+def test_tcnn_learns_bright_square(tiny_tcnn: tuple[SuccessClassifier, TrainHistory],
+                                   test_ds: DemoDataset) -> None:
+    clf, history = tiny_tcnn
+    m = evaluate_classifier(clf, test_ds)
+    assert m["accuracy"] > 0.85 and m["roc_auc"] > 0.9, m
+    assert m["progress_mae"] < 0.3
+    assert 1 <= history.best_epoch <= len(history.records)
+    assert {"train_loss", "val_bce", "val_accuracy"} <= set(history.records[0])
+
+
+def test_fast_learns_and_metadata(tiny_fast: tuple[SuccessClassifier, TrainHistory],
+                                  train_ds: DemoDataset, test_ds: DemoDataset) -> None:
+    clf, _ = tiny_fast
+    assert evaluate_classifier(clf, test_ds)["accuracy"] > 0.8
+    meta = clf.metadata
+    assert meta["task"] == "synthetic" and meta["camera"] == train_ds.camera
+    assert meta["data_sha256"] == train_ds.fingerprint()
+    assert meta["threshold"] == 0.5 and meta["image_size"] == 160
+    assert meta["train_config"]["seed"] == 0 and "val_accuracy" in meta["metrics"]
+
+
+def test_same_seed_same_result(train_ds: DemoDataset) -> None:
+    kw = {**FAST_TRAIN, "epochs": 2}
+    a, ha = train_classifier(train_ds, TINY_FAST, seed=3, **kw)
+    b, hb = train_classifier(train_ds, TINY_FAST, seed=3, **kw)
+    frames = train_ds.frame_set().frames[:8]
+    np.testing.assert_array_equal(a.predict(frames), b.predict(frames))
+    strip = [{k: v for k, v in r.items() if k != "seconds"} for r in ha.records]
+    assert strip == [{k: v for k, v in r.items() if k != "seconds"} for r in hb.records]
+
+
+def test_split_holds_out_whole_episodes(train_ds: DemoDataset) -> None:
+    fs = train_ds.frame_set()
+    tr, va = split_by_episode(fs.episode, fs.success, 0.25, seed=0)
+    assert not (tr & va).any() and (tr | va).all()
+    assert not set(fs.episode[tr]) & set(fs.episode[va])
+    assert len(set(fs.episode[va])) == 2
+    assert fs.success[va].any() and not fs.success[va].all()
+
+
+def test_augment_and_pos_weight_run(train_ds: DemoDataset) -> None:
+    _, h = train_classifier(train_ds, TINY_FAST, seed=0, **{**FAST_TRAIN, "epochs": 1},
+                            augment=True, pos_weight="balanced")
+    assert len(h.records) == 1
+
+
+def test_time_limit_stops(train_ds: DemoDataset) -> None:
+    _, h = train_classifier(train_ds, TINY_FAST, **{**FAST_TRAIN, "epochs": 50},
+                            max_minutes=1e-4)
+    assert len(h.records) == 1 and "time limit" in h.stop_reason
+
+
+def test_bad_training_options(train_ds: DemoDataset) -> None:
+    with pytest.raises(ConfigError):
+        train_classifier(train_ds, TINY_FAST, no_such_option=1)
+    with pytest.raises(ConfigError):
+        train_classifier(train_ds, TINY_FAST, pos_weight="heavy")
+    with pytest.raises(ConfigError):
+        train_classifier(train_ds, TINY_FAST, val_fraction=1.0, progress_bar=False)
+    small = make_dataset(2, seed=5)
+    odd = DemoDataset(episodes=tuple(e.__class__(**{**e.__dict__, "frames": e.frames[:, :80]})
+                                     for e in small.episodes), task=small.task, seed=0)
+    with pytest.raises(DatasetError, match="160"):
+        train_classifier(odd, TINY_FAST)
