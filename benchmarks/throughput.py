@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import json
 import tempfile
-import time
 from pathlib import Path
 
 import torch
@@ -30,7 +29,7 @@ def _classifier(task: str, arch: str, folder: Path) -> str:
     from visreward.tasks import get_task
 
     ds = collect(get_task(task), 4, seed=0, progress=False)
-    clf, _ = train_classifier(ds, arch, seed=0, epochs=1)
+    clf, _ = train_classifier(ds, arch, seed=0, epochs=1, progress_bar=False)
     path = folder / f"{task}-{arch}.pt"
     clf.save(path)
     return str(path)
@@ -42,8 +41,10 @@ def main() -> None:
     p.add_argument("--algo", action="append", default=None)
     p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--classifier", default=None, help="checkpoint (one task only)")
+    p.add_argument("--classifier-dir", default=None,
+                   help="folder of <task>-<arch>.pt checkpoints (e.g. a study's classifiers/)")
     p.add_argument("--arch", default="tcnn")
-    p.add_argument("--threads", type=int, default=2, help="torch threads")
+    p.add_argument("--threads", type=int, default=1, help="torch threads (as visreward train)")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     tasks = args.task or ["pendulum", "reacher", "pusher", "fetch-reach"]
@@ -52,7 +53,11 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         for task in tasks:
-            clf = args.classifier or _classifier(task, args.arch, folder)
+            clf = args.classifier
+            if clf is None and args.classifier_dir:
+                clf = str(Path(args.classifier_dir) / f"{task}-{args.arch}.pt")
+            if clf is None:
+                clf = _classifier(task, args.arch, folder)
             for algo in algos:
                 sps = {}
                 for reward in ("dense", "visual-dense"):
@@ -62,10 +67,8 @@ def main() -> None:
                                    eval_every=10 * args.steps, eval_episodes=1,
                                    checkpoint_every=10 * args.steps)
                     out = folder / f"{task}-{algo}-{reward}"
-                    t0 = time.perf_counter()
-                    res = train_run(spec, out)
-                    sps[reward] = args.steps / (time.perf_counter() - t0)
-                    del res
+                    # steps/s of model.learn alone (set-up and classifier loading excluded)
+                    sps[reward] = float(train_run(spec, out)["steps_per_s"])
                 ratio = sps["visual-dense"] / sps["dense"]
                 target = 0.5 if algo == "ppo" else 0.9
                 rows.append({"task": task, "algo": algo, "dense_sps": round(sps["dense"], 1),

@@ -130,3 +130,22 @@ def test_frames_in_info_belong_to_the_terminal_step():
     assert not np.array_equal(last, infos2[0]["frame"])
     assert infos[0]["terminal_observation"] is not None
     venv.close()
+
+
+def test_health_summary_flags_exploitation(tmp_path):
+    from visreward.agents.train import health_summary
+
+    (tmp_path / "health.csv").write_text(
+        "step,tp,fp,fn,tn,agreement,mean_visual_reward,mean_success_prob\n"
+        "100,10,2,0,88,0.98,-0.8,0.1\n"
+        "200,40,60,0,0,0.40,0.2,0.6\n")
+    (tmp_path / "curve.csv").write_text("step,success_rate\n100,0.2\n200,0.2\n")
+    h = health_summary(tmp_path)
+    assert h["tp"] == 50 and h["fp"] == 62 and h["agreement"] == pytest.approx(138 / 200)
+    assert h["exploitation_suspected"] and "60%" in h["exploitation_reasons"][0]
+    (tmp_path / "health.csv").write_text(
+        "step,tp,fp,fn,tn,agreement,mean_visual_reward,mean_success_prob\n"
+        "100,10,2,0,88,0.98,-0.8,0.1\n"
+        "200,90,5,0,5,0.95,0.7,0.9\n")
+    (tmp_path / "curve.csv").write_text("step,success_rate\n100,0.2\n200,0.9\n")
+    assert not health_summary(tmp_path)["exploitation_suspected"]

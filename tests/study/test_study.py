@@ -60,6 +60,13 @@ def test_quick_preset_end_to_end_via_cli(tmp_path, tiny_overrides):
     assert mtimes(out) == before
     st = cli("study", "status", str(out))
     assert "4 done" in st.stdout
+    # a changed evaluation budget makes every stored result stale: all four are redone
+    r3 = cli("study", "run", "quick", "--out", str(out), *tiny_overrides,
+             "--override", "eval_episodes=3")
+    assert r3.returncode == 0, r3.stderr[-3000:]
+    assert r3.stdout.count("rerunning it") == 4
+    assert all(json.loads(p.read_text())["eval"]["episodes"] == 3
+               for p in (out / "runs").glob("**/result.json"))
 
 
 def test_kill_and_rerun_redoes_no_finished_run(tmp_path):

@@ -52,9 +52,19 @@ def _same_spec(old: dict[str, Any], new: RunSpec) -> bool:
     return {k: old.get(k) for k in keep} == keep
 
 
+FALSE_SUCCESS_LIMIT = 0.25
+"""Share of visual "success" decisions that the oracle calls failures, past which (with the
+learned reward rising) a run is flagged as exploiting its classifier."""
+
+
 def health_summary(run_dir: Path) -> dict[str, Any]:
-    """Agreement with the oracle overall, and an exploitation flag: the learned (visual)
-    reward rose while the oracle success rate fell between the curve's peak and its end."""
+    """Agreement with the oracle overall, and an exploitation flag.
+
+    A run is flagged when its learned (visual) reward rose while either (a) the oracle
+    success rate fell by more than 0.2 after its peak, or (b) in the last interval more than
+    ``FALSE_SUCCESS_LIMIT`` of the states the visual reward called successes were oracle
+    failures (the policy found states the classifier wrongly rewards).
+    """
     health, curve = run_dir / "health.csv", run_dir / "curve.csv"
     if not health.exists():
         return {}
@@ -63,15 +73,28 @@ def health_summary(run_dir: Path) -> dict[str, Any]:
     n = sum(tot.values())
     out: dict[str, Any] = {**tot, "agreement": (tot["tp"] + tot["tn"]) / n if n else None}
     crows = list(csv.DictReader(curve.open())) if curve.exists() else []
-    flag = False
-    if len(crows) >= 2 and len(rows) >= 2:
-        sr = [float(r["success_rate"]) for r in crows]
-        peak = max(range(len(sr)), key=lambda i: sr[i])
-        step_peak = int(crows[peak]["step"])
-        before = [float(r["mean_visual_reward"]) for r in rows if int(r["step"]) <= step_peak]
-        after = float(rows[-1]["mean_visual_reward"])
-        flag = bool(sr[-1] < sr[peak] - 0.2 and before and after > before[-1])
-    out["exploitation_suspected"] = flag
+    reasons = []
+    if len(rows) >= 2:
+        rewards = [float(r["mean_visual_reward"]) for r in rows]
+        rising = rewards[-1] > rewards[0]
+        last = rows[-1]
+        called = int(last["tp"]) + int(last["fp"])
+        false_share = int(last["fp"]) / called if called else 0.0
+        out["last_false_success_share"] = round(false_share, 4)
+        if rising and false_share > FALSE_SUCCESS_LIMIT:
+            reasons.append(f"{false_share:.0%} of the visual successes in the last interval "
+                           f"were oracle failures")
+        if len(crows) >= 2:
+            sr = [float(r["success_rate"]) for r in crows]
+            peak = max(range(len(sr)), key=lambda i: sr[i])
+            step_peak = int(crows[peak]["step"])
+            before = [float(r["mean_visual_reward"]) for r in rows
+                      if int(r["step"]) <= step_peak]
+            if sr[-1] < sr[peak] - 0.2 and before and rewards[-1] > before[-1]:
+                reasons.append(f"oracle success fell from {sr[peak]:.2f} to {sr[-1]:.2f} "
+                               f"while the learned reward rose")
+    out["exploitation_suspected"] = bool(reasons)
+    out["exploitation_reasons"] = reasons
     return out
 
 

@@ -36,6 +36,8 @@ class StudyConfig:
         classifiers: architectures trained and scored on every task (Table 2).
         reward_classifier: the architecture whose probability is the visual reward.
         demos_train, demos_test: expert demonstrations per task (paper: 10 and 10).
+        demos_random, demos_noisy: extra random-action and noisy-expert episodes added to the
+            training demonstrations as (oracle-labelled) negatives; 0 in the paper.
         classifier_train: options passed to ``train_classifier`` (epochs, ...).
         overrides: hyperparameter overrides per algorithm (``{algo: {key: value}}``).
         backend: "local" or "ray"; workers: parallel runs (local).
@@ -57,6 +59,8 @@ class StudyConfig:
     reward_classifier: str = "tcnn"
     demos_train: int = 10
     demos_test: int = 10
+    demos_random: int = 0
+    demos_noisy: int = 0
     classifier_train: dict[str, Any] = field(default_factory=dict)
     overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
     backend: str = "local"
@@ -133,6 +137,9 @@ def _check(d: dict[str, Any]) -> list[str]:
     ):
         if key in d and (not isinstance(d[key], int) or isinstance(d[key], bool) or d[key] < 1):
             errors.append(f"{key} must be a positive integer, got {d[key]!r}")
+    for key in ("demos_random", "demos_noisy"):
+        if key in d and (not isinstance(d[key], int) or d[key] < 0):
+            errors.append(f"{key} must be an integer >= 0, got {d[key]!r}")
     if "max_retries" in d and (not isinstance(d["max_retries"], int) or d["max_retries"] < 0):
         errors.append(f"max_retries must be an integer >= 0, got {d['max_retries']!r}")
     if d.get("backend", "local") not in BACKENDS:

@@ -61,19 +61,23 @@ def stage_demos(cfg: StudyConfig, store: Store) -> None:
     from visreward.tasks import get_task
 
     for task in cfg.tasks:
-        for split, n, seed in (
-            ("train", cfg.demos_train, TRAIN_SEED),
-            ("test", cfg.demos_test, TEST_SEED),
+        for split, n, seed, rnd, noisy in (
+            ("train", cfg.demos_train, TRAIN_SEED, cfg.demos_random, cfg.demos_noisy),
+            ("test", cfg.demos_test, TEST_SEED, 0, 0),
         ):
             path = store.demos(task, split)
-            digest = f"{task}:{split}:{n}:{seed}"
+            digest = f"{task}:{split}:{n}:{seed}:random{rnd}:noisy{noisy}"
             if store.matches(path, digest):
                 _log(f"demos {task}/{split}: up to date, skipped")
                 continue
             path.parent.mkdir(parents=True, exist_ok=True)
-            save_dataset(collect(get_task(task), n, seed), path)
+            ds = collect(get_task(task), n, seed, random_episodes=rnd, noisy_episodes=noisy)
+            save_dataset(ds, path)
             store.stamp(path, digest)
-            _log(f"demos {task}/{split}: {n} episodes -> {path}")
+            _log(
+                f"demos {task}/{split}: {n} expert + {rnd} random + {noisy} noisy-expert "
+                f"episodes -> {path}"
+            )
 
 
 def stage_classifiers(cfg: StudyConfig, store: Store) -> dict[str, dict[str, Any]]:
@@ -86,13 +90,8 @@ def stage_classifiers(cfg: StudyConfig, store: Store) -> dict[str, dict[str, Any
         train = test = None
         for arch in cfg.classifiers:
             path, scores = store.classifier(task, arch), store.scores(task, arch)
-            train_digest = json.dumps(
-                [
-                    arch,
-                    cfg.classifier_train,
-                    (store.demos(task, "train").with_name(f"{task}-train.h5.hash").read_text()),
-                ]
-            )
+            demos_digest = store.digest_of(store.demos(task, "train"))
+            train_digest = json.dumps([arch, cfg.classifier_train, demos_digest])
             if store.matches(path, train_digest) and scores.exists():
                 _log(f"classifier {task}/{arch}: up to date, skipped")
                 table.setdefault(task, {})[arch] = json.loads(scores.read_text())
@@ -175,7 +174,15 @@ def run_study(
     stage_classifiers(cfg, store)
 
     specs = run_specs(cfg, store)
-    todo = [s for s in specs if store.state(s.slug) != "done"]
+    digests = {s.slug: store.run_digest(s, cfg.eval_episodes) for s in specs}
+    states = {s.slug: store.state(s.slug, digests[s.slug]) for s in specs}
+    todo = [s for s in specs if states[s.slug] != "done"]
+    for s in todo:
+        if states[s.slug] == "stale":  # made for another config or classifier: start afresh
+            _log(f"{s.slug}: stored result is for another config; rerunning it")
+            import shutil
+
+            shutil.rmtree(store.run_dir(s.slug))
     prog = Progress(len(specs), len(specs) - len(todo), workers)
     if todo:
         _log(
@@ -189,6 +196,7 @@ def run_study(
             "root": str(store.root),
             "eval_episodes": cfg.eval_episodes,
             "torch_threads": threads_per_worker(workers),
+            "digest": digests[s.slug],
         }
         for s in todo
     ]
@@ -243,15 +251,16 @@ def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
         from visreward.study.config import parse_config
 
         cfg = parse_config(json.loads(meta.read_text())["config"], str(meta))
-    counts = {"done": 0, "started": 0, "failed": 0, "queued": 0}
+    counts = {"done": 0, "stale": 0, "started": 0, "failed": 0, "queued": 0}
     lines = []
     for s in run_specs(cfg, store):
-        st = store.state(s.slug)
+        st = store.state(s.slug, store.run_digest(s, cfg.eval_episodes))
         counts[st] += 1
-        if st in ("started", "failed"):
+        if st in ("started", "failed", "stale"):
             lines.append(f"  {st:8s} {s.slug}")
     head = (
-        f"{cfg.name}: {counts['done']} done, {counts['started']} started (running or "
+        f"{cfg.name}: {counts['done']} done, {counts['stale']} stale, "
+        f"{counts['started']} started (running or "
         f"interrupted), {counts['failed']} failed, {counts['queued']} queued "
         f"of {sum(counts.values())} runs"
     )

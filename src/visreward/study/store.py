@@ -42,8 +42,13 @@ class Store:
     # -- stage hashes -------------------------------------------------------------------
     @staticmethod
     def matches(path: Path, digest: str) -> bool:
+        return path.exists() and Store.digest_of(path) == digest
+
+    @staticmethod
+    def digest_of(path: Path) -> str:
+        """The config hash that made ``path`` (empty when it has none)."""
         h = path.with_name(path.name + ".hash")
-        return path.exists() and h.exists() and h.read_text().strip() == digest
+        return h.read_text().strip() if h.exists() else ""
 
     @staticmethod
     def stamp(path: Path, digest: str) -> None:
@@ -57,11 +62,27 @@ class Store:
         p = self.run_dir(slug) / "result.json"
         return json.loads(p.read_text()) if p.exists() else None
 
-    def state(self, slug: str) -> str:
-        """'done', 'failed', 'started' (has files, no result) or 'queued'."""
+    def run_digest(self, spec: Any, eval_episodes: int) -> str:
+        """Hash of what a run's result depends on: its spec, the evaluation episodes and, for
+        visual runs, the config hash of the classifier that rewards it."""
+        import hashlib
+
+        clf = self.digest_of(Path(spec.classifier)) if spec.classifier else ""
+        key = json.dumps([spec.to_dict(), eval_episodes, clf], sort_keys=True, default=str)
+        return hashlib.sha256(key.encode()).hexdigest()[:16]
+
+    def state(self, slug: str, digest: str | None = None) -> str:
+        """'done', 'stale' (done, but for another config), 'failed', 'started' (files but no
+        result: running or interrupted) or 'queued'."""
         d = self.run_dir(slug)
         if (d / "result.json").exists():
-            return "done"
+            if digest is None:
+                return "done"
+            return (
+                "done"
+                if json.loads((d / "result.json").read_text()).get("digest") == digest
+                else "stale"
+            )
         if (d / "failed.json").exists():
             return "failed"
         if d.exists() and any(d.iterdir()):

@@ -44,6 +44,7 @@ def execute_run(item: dict[str, Any]) -> dict[str, Any]:
         "train": train,
         "eval": {k: v for k, v in ev.items() if k not in ("versions", "git_commit")},
         "versions": ev["versions"],
+        "digest": item.get("digest", ""),
         "git_commit": ev["git_commit"],
     }
     write_json_atomic(done, result)
