@@ -21,26 +21,56 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 def make_render_cheap(model: Any) -> None:
-    """Turn off light shadows and multisampling of a ``mujoco.MjModel`` (before first render)."""
+    """Turn off light shadows and multisampling, and coarsen the tessellation of spheres and
+    capsules, of a ``mujoco.MjModel`` (before the first render creates the GL context)."""
     model.light_castshadow[:] = 0
     model.vis.quality.offsamples = 0
+    model.vis.quality.numslices = 16  # default 28: at 160x160 px the facets do not show
+    model.vis.quality.numstacks = 10  # default 16
+
+
+def _skybox_off(viewer: Any) -> None:
+    import mujoco
+
+    viewer.scn.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 0  # Fetch's skybox: ~0.7 ms a frame
 
 
 def _offscreen_viewer(env: Any) -> Any:
     renderer = env.unwrapped.mujoco_renderer
     viewer = renderer._get_viewer("rgb_array")  # creates the context on first use
+    if not getattr(viewer, "_visreward_ready", False):
+        _skybox_off(viewer)
+        viewer._visreward_ready = True
     return viewer
 
 
 def render_rgb(env: Any) -> np.ndarray:
-    """Render one RGB frame (H, W, 3) uint8 of ``env`` (MuJoCo or not), context-safe."""
+    """Render one RGB frame (H, W, 3) uint8 of ``env`` (MuJoCo or not), context-safe.
+
+    For MuJoCo envs this draws the env's own offscreen viewer (its camera, size and scene
+    options, so the frame equals ``env.render()``) but reads back only the colour buffer:
+    Gymnasium also reads depth, ~0.3 ms a frame.
+    """
+    import mujoco
+
     unwrapped = env.unwrapped
-    if hasattr(unwrapped, "mujoco_renderer"):
-        _offscreen_viewer(env).make_context_current()
-    frame = unwrapped.render()
-    if frame is None:
-        raise RuntimeError("env.render() returned None: make the env with render_mode='rgb_array'")
-    return np.ascontiguousarray(frame, dtype=np.uint8)
+    if not hasattr(unwrapped, "mujoco_renderer"):
+        frame = unwrapped.render()
+        if frame is None:
+            raise RuntimeError("env.render() returned None: make the env with "
+                               "render_mode='rgb_array'")
+        return np.ascontiguousarray(frame, dtype=np.uint8)
+    if hasattr(unwrapped, "_render_callback"):
+        unwrapped._render_callback()  # Fetch moves its target site here
+    v = _offscreen_viewer(env)
+    v.make_context_current()
+    mujoco.mjv_updateScene(
+        v.model, v.data, v.vopt, v.pert, v.cam, mujoco.mjtCatBit.mjCAT_ALL, v.scn
+    )
+    mujoco.mjr_render(v.viewport, v.scn, v.con)
+    rgb = np.empty((v.viewport.height, v.viewport.width, 3), dtype=np.uint8)
+    mujoco.mjr_readPixels(rgb, None, v.viewport, v.con)
+    return np.ascontiguousarray(rgb[::-1])
 
 
 def render_segmentation(env: Any) -> np.ndarray:
