@@ -49,6 +49,27 @@ def _fetch_measure(env: gym.Env) -> float:
     return float(np.linalg.norm(np.asarray(grip) - np.asarray(u.goal)))
 
 
+# Fetch meshes that this task's camera never shows (measured with segmentation frames):
+# 19k of the scene's 34k triangles. Moving them to a geom group that is not drawn changes
+# no pixel of the frame and no physics (groups only filter what is drawn), and saves about
+# a third of the software-rendering time.
+_FETCH_OFFSCREEN_BODIES = (
+    "robot0:estop_link", "robot0:laser_link", "robot0:head_pan_link", "robot0:head_tilt_link",
+    "robot0:torso_lift_link", "robot0:torso_fixed_link",
+)
+HIDDEN_GEOM_GROUP = 5
+
+
+def _fetch_setup(env: gym.Env) -> None:
+    import mujoco
+
+    model: Any = env.unwrapped.model  # type: ignore[attr-defined]
+    for name in _FETCH_OFFSCREEN_BODIES:
+        bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if bid >= 0:
+            model.geom_group[model.geom_bodyid == bid] = HIDDEN_GEOM_GROUP
+
+
 def _expert(name: str) -> Any:
     def factory() -> Any:
         from visreward.tasks.experts import EXPERTS
@@ -108,5 +129,6 @@ BUILTIN_TASKS: tuple[Task, ...] = (
         expert=_expert("fetch-reach"),
         goal_markers=(GoalMarker("site", "target0"),),
         measure_name="D_F [m]",
+        setup=_fetch_setup,
     ),
 )
