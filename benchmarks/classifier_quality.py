@@ -28,12 +28,17 @@ def main() -> None:
     p.add_argument("--task", action="append", default=None)
     p.add_argument("--arch", action="append", default=None)
     p.add_argument("--out", default="studies/classifiers")
+    p.add_argument("--random", type=int, default=0,
+                   help="random-action episodes added to the training demos (paper: 0)")
+    p.add_argument("--noisy", type=int, default=0,
+                   help="noisy-expert episodes added to the training demos (paper: 0)")
     args = p.parse_args()
     tasks = args.task or ["pendulum", "reacher", "pusher", "fetch-reach"]
     archs = args.arch or ["cnn", "tcnn", "fast"]
     cfg = parse_config({"name": "classifiers", "tasks": tasks, "algorithms": ["sac"],
                         "rewards": ["dense"], "seeds": [0], "steps": dict.fromkeys(tasks, 1),
-                        "classifiers": archs, "reward_classifier": archs[0]})
+                        "classifiers": archs, "reward_classifier": archs[0],
+                        "demos_random": args.random, "demos_noisy": args.noisy})
     store = Store(Path(args.out))
     store.root.mkdir(parents=True, exist_ok=True)
     stage_demos(cfg, store)
