@@ -45,6 +45,8 @@ def main() -> None:
                    help="folder of <task>-<arch>.pt checkpoints (e.g. a study's classifiers/)")
     p.add_argument("--arch", default="tcnn")
     p.add_argument("--threads", type=int, default=1, help="torch threads (as visreward train)")
+    p.add_argument("--subproc", action="store_true",
+                   help="PPO's envs step and render in worker processes (vec_env=subproc)")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     tasks = args.task or ["pendulum", "reacher", "pusher", "fetch-reach"]
@@ -63,7 +65,8 @@ def main() -> None:
                 for reward in ("dense", "visual-dense"):
                     spec = RunSpec(task=task, algo=algo, reward=reward, seed=0, steps=args.steps,
                                    classifier=clf if reward != "dense" else None,
-                                   overrides={"learning_starts": 100} if algo != "ppo" else {},
+                                   overrides={"learning_starts": 100} if algo != "ppo"
+                                   else ({"vec_env": "subproc"} if args.subproc else {}),
                                    eval_every=10 * args.steps, eval_episodes=1,
                                    checkpoint_every=10 * args.steps)
                     out = folder / f"{task}-{algo}-{reward}"

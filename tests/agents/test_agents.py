@@ -149,3 +149,14 @@ def test_health_summary_flags_exploitation(tmp_path):
         "200,90,5,0,5,0.95,0.7,0.9\n")
     (tmp_path / "curve.csv").write_text("step,success_rate\n100,0.2\n200,0.9\n")
     assert not health_summary(tmp_path)["exploitation_suspected"]
+
+
+def test_ppo_envs_in_worker_processes(tmp_path):
+    spec = RunSpec(task="reacher", algo="ppo", reward="dense", seed=0, steps=128,
+                   overrides={**TINY["ppo"], "vec_env": "subproc"}, eval_every=128,
+                   eval_episodes=1, checkpoint_every=128)
+    assert train_run(spec, tmp_path / "run")["steps"] == 128
+    bad = RunSpec(task="reacher", algo="ppo", reward="dense", seed=0, steps=128,
+                  overrides={**TINY["ppo"], "vec_env": "threads"})
+    with pytest.raises(ConfigError, match="vec_env must be"):
+        train_run(bad, tmp_path / "bad")

@@ -39,7 +39,7 @@ for _a in (
     ALGORITHMS.register(_a.name, _a)
 
 # keys consumed by visreward rather than passed to the SB3 constructor
-_OWN_KEYS = {"n_envs", "action_noise", "action_noise_std"}
+_OWN_KEYS = {"n_envs", "vec_env", "action_noise", "action_noise_std"}
 
 
 def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:

@@ -142,7 +142,11 @@ def train_run(
     )
 
     n = int(n_envs or params.get("n_envs", 1))
-    venv = make_vec_env(spec, n, classifier)
+    vec_kind = params.get("vec_env", "dummy")
+    if vec_kind not in ("dummy", "subproc"):
+        raise ConfigError(f"vec_env must be 'dummy' or 'subproc', got {vec_kind!r}")
+    # subproc: each env steps and renders in its own process (the classifier stays here)
+    venv = make_vec_env(spec, n, classifier, subprocess=vec_kind == "subproc")
     algo = ALGORITHMS.get(spec.algo)
     if resume and (ckpt / "state.json").exists():
         model = algo.cls.load(ckpt / "model.zip", env=venv, device="cpu")
