@@ -160,3 +160,4 @@ def test_ppo_envs_in_worker_processes(tmp_path):
                   overrides={**TINY["ppo"], "vec_env": "threads"})
     with pytest.raises(ConfigError, match="vec_env must be"):
         train_run(bad, tmp_path / "bad")
+    assert not (tmp_path / "bad").exists()

@@ -113,6 +113,9 @@ def train_run(
     task = get_task(spec.task, threshold=spec.threshold)
     params = hyperparams(spec.algo, spec.task, spec.overrides)
     classifier = load_classifier(spec)  # fail early on a bad checkpoint
+    vec_kind = params.get("vec_env", "dummy")
+    if vec_kind not in ("dummy", "subproc"):
+        raise ConfigError(f"vec_env must be 'dummy' or 'subproc', got {vec_kind!r}")
     if torch_threads:
         torch.set_num_threads(torch_threads)
     ckpt = out / "checkpoints"
@@ -142,9 +145,6 @@ def train_run(
     )
 
     n = int(n_envs or params.get("n_envs", 1))
-    vec_kind = params.get("vec_env", "dummy")
-    if vec_kind not in ("dummy", "subproc"):
-        raise ConfigError(f"vec_env must be 'dummy' or 'subproc', got {vec_kind!r}")
     # subproc: each env steps and renders in its own process (the classifier stays here)
     venv = make_vec_env(spec, n, classifier, subprocess=vec_kind == "subproc")
     algo = ALGORITHMS.get(spec.algo)
