@@ -95,6 +95,14 @@ def test_bad_input_errors():
     assert parse_overrides(["x=__import__('os')"]) == {"x": "__import__('os')"}  # a string
 
 
+def test_unknown_hyperparameter_is_named_before_any_file(tmp_path):
+    spec = RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, steps=10,
+                   overrides={"learning_rat": 0.1})
+    with pytest.raises(ConfigError, match="'learning_rat' \\(did you mean 'learning_rate'"):
+        train_run(spec, tmp_path / "r")
+    assert not (tmp_path / "r").exists()
+
+
 def test_hyperparams_layering():
     hp = hyperparams("sac", "pendulum", {"batch_size": 8})
     assert hp["learning_rate"] == 0.001 and hp["batch_size"] == 8

@@ -71,6 +71,23 @@ def hyperparams(algo: str, task: str, overrides: dict[str, Any] | None = None) -
     return params
 
 
+def check_hyperparams(algo: str, params: dict[str, Any]) -> None:
+    """Name every key the algorithm's constructor does not take (before any work starts)."""
+    import difflib
+    import inspect
+
+    cls = ALGORITHMS.get(algo).cls
+    allowed = set(inspect.signature(cls.__init__).parameters) - {"self", "env"}
+    allowed |= _OWN_KEYS
+    bad = [k for k in params if k not in allowed]
+    if bad:
+        hints = []
+        for k in bad:
+            close = difflib.get_close_matches(k, allowed, n=1)
+            hints.append(f"{k!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
+        raise ConfigError(f"unknown {algo} hyperparameter(s): {', '.join(hints)}")
+
+
 def build_model(
     algo: str,
     env: Any,

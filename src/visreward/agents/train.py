@@ -25,7 +25,7 @@ import torch
 from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
-from visreward.agents.algos import ALGORITHMS, build_model, hyperparams
+from visreward.agents.algos import ALGORITHMS, build_model, check_hyperparams, hyperparams
 from visreward.agents.callbacks import (
     Checkpoint,
     LearningCurve,
@@ -112,6 +112,7 @@ def train_run(
     out = Path(out)
     task = get_task(spec.task, threshold=spec.threshold)
     params = hyperparams(spec.algo, spec.task, spec.overrides)
+    check_hyperparams(spec.algo, params)
     classifier = load_classifier(spec)  # fail early on a bad checkpoint
     vec_kind = params.get("vec_env", "dummy")
     if vec_kind not in ("dummy", "subproc"):
