@@ -120,3 +120,21 @@ def test_register_own_task():
         assert get_task("my-reacher").threshold == 0.02
     finally:
         TASKS._entries.pop("my-reacher")
+
+
+def test_segmentation_finds_the_goal_markers_and_leaves_rgb_unchanged():
+    from visreward.tasks.rendering import marker_pixels
+
+    task = get_task("pusher")
+    env = task.make_env()
+    env.reset(seed=0)
+    before = render_rgb(env)
+    goal, obj = marker_pixels(env, task.goal_markers)
+    assert goal > 100 and obj > 50  # both visible at reset in the pusher camera
+    np.testing.assert_array_equal(render_rgb(env), before)  # flags restored
+    fetch = get_task("fetch-reach")
+    fenv = fetch.make_env()
+    fenv.reset(seed=1)
+    assert marker_pixels(fenv, fetch.goal_markers)[0] > 0
+    env.close()
+    fenv.close()

@@ -44,22 +44,11 @@ def _offscreen_viewer(env: Any) -> Any:
     return viewer
 
 
-def render_rgb(env: Any) -> np.ndarray:
-    """Render one RGB frame (H, W, 3) uint8 of ``env`` (MuJoCo or not), context-safe.
-
-    For MuJoCo envs this draws the env's own offscreen viewer (its camera, size and scene
-    options, so the frame equals ``env.render()``) but reads back only the colour buffer:
-    Gymnasium also reads depth, ~0.3 ms a frame.
-    """
+def _draw(env: Any, segmentation: bool = False) -> tuple[Any, np.ndarray]:
+    """Draw the env's scene in its own context; (viewer, flipped (H, W, 3) uint8 pixels)."""
     import mujoco
 
     unwrapped = env.unwrapped
-    if not hasattr(unwrapped, "mujoco_renderer"):
-        frame = unwrapped.render()
-        if frame is None:
-            raise RuntimeError("env.render() returned None: make the env with "
-                               "render_mode='rgb_array'")
-        return np.ascontiguousarray(frame, dtype=np.uint8)
     if hasattr(unwrapped, "_render_callback"):
         unwrapped._render_callback()  # Fetch moves its target site here
     v = _offscreen_viewer(env)
@@ -67,10 +56,33 @@ def render_rgb(env: Any) -> np.ndarray:
     mujoco.mjv_updateScene(
         v.model, v.data, v.vopt, v.pert, v.cam, mujoco.mjtCatBit.mjCAT_ALL, v.scn
     )
-    mujoco.mjr_render(v.viewport, v.scn, v.con)
+    flags = (mujoco.mjtRndFlag.mjRND_SEGMENT, mujoco.mjtRndFlag.mjRND_IDCOLOR)
+    for f in flags:
+        v.scn.flags[f] = int(segmentation)
+    try:
+        mujoco.mjr_render(v.viewport, v.scn, v.con)
+    finally:
+        for f in flags:
+            v.scn.flags[f] = 0
     rgb = np.empty((v.viewport.height, v.viewport.width, 3), dtype=np.uint8)
     mujoco.mjr_readPixels(rgb, None, v.viewport, v.con)
-    return np.ascontiguousarray(rgb[::-1])
+    return v, np.ascontiguousarray(rgb[::-1])
+
+
+def render_rgb(env: Any) -> np.ndarray:
+    """Render one RGB frame (H, W, 3) uint8 of ``env`` (MuJoCo or not), context-safe.
+
+    For MuJoCo envs this draws the env's own offscreen viewer (its camera, size and scene
+    options, so the frame equals ``env.render()``) but reads back only the colour buffer:
+    Gymnasium also reads depth, ~0.3 ms a frame.
+    """
+    if not hasattr(env.unwrapped, "mujoco_renderer"):
+        frame = env.unwrapped.render()
+        if frame is None:
+            raise RuntimeError("env.render() returned None: make the env with "
+                               "render_mode='rgb_array'")
+        return np.ascontiguousarray(frame, dtype=np.uint8)
+    return _draw(env)[1]
 
 
 def render_segmentation(env: Any) -> np.ndarray:
@@ -79,27 +91,8 @@ def render_segmentation(env: Any) -> np.ndarray:
     Gymnasium's own segmentation path overflows uint8 under NumPy 2, so this renders the
     viewer's scene with MuJoCo's segment/id-colour flags and decodes the ids itself.
     """
-    import mujoco
-
-    unwrapped = env.unwrapped
-    if hasattr(unwrapped, "_render_callback"):
-        unwrapped._render_callback()  # Fetch moves its target site here
-    v = _offscreen_viewer(env)
-    v.make_context_current()
-    mujoco.mjv_updateScene(
-        v.model, v.data, v.vopt, v.pert, v.cam, mujoco.mjtCatBit.mjCAT_ALL, v.scn
-    )
-    v.scn.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = 1
-    v.scn.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 1
-    try:
-        mujoco.mjr_render(v.viewport, v.scn, v.con)
-    finally:
-        v.scn.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = 0
-        v.scn.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 0
-    h, w = v.viewport.height, v.viewport.width
-    rgb = np.zeros(h * w * 3, dtype=np.uint8)
-    mujoco.mjr_readPixels(rgb, None, v.viewport, v.con)
-    img = rgb.reshape(h, w, 3)[::-1].astype(np.int64)
+    v, rgb = _draw(env, segmentation=True)
+    img = rgb.astype(np.int64)
     index = img[..., 0] + (img[..., 1] << 8) + (img[..., 2] << 16)  # geom index + 1; 0 = none
     table = np.full((v.scn.ngeom + 1, 2), -1, dtype=np.int32)
     for i in range(v.scn.ngeom):
