@@ -49,8 +49,13 @@ def test_oracle_train_and_evaluate(tmp_path, algo, reward):
 
 
 def test_fetch_dict_observations_are_flattened(tmp_path):
-    res = train_run(tiny_spec("sac", steps=120, task="fetch-reach"), tmp_path / "f")
+    import copy
+
+    spec = tiny_spec("sac", steps=120, task="fetch-reach")
+    before = copy.deepcopy(spec.overrides)
+    res = train_run(spec, tmp_path / "f")
     assert res["steps"] == 120
+    assert spec.overrides == before  # SB3 must not edit the run's hyperparameters
     env = env_factory(tiny_spec("sac", task="fetch-reach"))()
     assert isinstance(env.observation_space, gym.spaces.Box)
 
@@ -64,6 +69,9 @@ def test_resume_continues_from_checkpoint(tmp_path):
     assert steps == [100, 200, 300, 400]
     with pytest.raises(ConfigError, match="already holds a run"):
         train_run(tiny_spec("sac", steps=400), out)
+    # resuming a finished run returns its record untouched
+    again = train_run(tiny_spec("sac", steps=400), out, resume=True)
+    assert again == res
     with pytest.raises(ConfigError, match="holds another run"):
         train_run(tiny_spec("td3", steps=400), out, resume=True)
 

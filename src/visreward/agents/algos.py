@@ -8,6 +8,7 @@ parsed with ``yaml.safe_load`` (never ``eval``).
 from __future__ import annotations
 
 import contextlib
+import copy
 from dataclasses import dataclass
 from importlib import resources
 from typing import Any
@@ -98,7 +99,9 @@ def build_model(
 ) -> BaseAlgorithm:
     """An SB3 model of ``algo`` on ``env`` with ``params`` (unknown keys -> ConfigError)."""
     spec = ALGORITHMS.get(algo)
-    kwargs = {k: v for k, v in params.items() if k not in _OWN_KEYS}
+    # a deep copy: SB3 edits policy_kwargs in place (SAC adds use_sde), which would change
+    # the caller's hyperparameters and the run spec they came from
+    kwargs = copy.deepcopy({k: v for k, v in params.items() if k not in _OWN_KEYS})
     policy = kwargs.pop("policy", "MlpPolicy")
     if spec.off_policy and params.get("action_noise") == "normal" and algo != "sac":
         n = env.action_space.shape[-1]

@@ -134,6 +134,11 @@ def train_run(
                 f"run folder {str(out)!r} holds another run ({old}); "
                 f"cannot resume it as {spec.to_dict()}"
             )
+        done = out / "train.json"
+        if resume and done.exists() and (out / "model.zip").exists():
+            finished = json.loads(done.read_text())
+            if int(finished["steps"]) >= spec.steps:
+                return dict(finished)  # already trained to this budget (e.g. killed in eval)
     out.mkdir(parents=True, exist_ok=True)
     write_json_atomic(
         out / "config.json",
