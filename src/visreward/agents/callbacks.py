@@ -84,7 +84,26 @@ def truncate_csv(path: Path, max_step: int) -> None:
     os.replace(tmp, path)
 
 
-class LearningCurve(BaseCallback):
+class _Periodic(BaseCallback):
+    """A callback that acts every ``every`` environment steps, counted across resumes."""
+
+    def __init__(self, every: int) -> None:
+        super().__init__()
+        self.every = every
+        self._next = every
+
+    def _on_training_start(self) -> None:
+        self._next = (self.model.num_timesteps // self.every + 1) * self.every
+
+    def _due(self) -> bool:
+        """True once per interval: when the step count passes the next multiple of ``every``."""
+        if self.num_timesteps < self._next:
+            return False
+        self._next += self.every
+        return True
+
+
+class LearningCurve(_Periodic):
     """Every ``every`` steps, the oracle success rate of a short deterministic evaluation."""
 
     def __init__(
@@ -96,20 +115,14 @@ class LearningCurve(BaseCallback):
         seeds: list[int],
         start_wall: float = 0.0,
     ) -> None:
-        super().__init__()
-        self.path, self.env, self.task, self.every, self.seeds = path, env, task, every, seeds
+        super().__init__(every)
+        self.path, self.env, self.task, self.seeds = path, env, task, seeds
         self.start_wall = start_wall
         self._t0 = time.perf_counter()
-        self._next = every
         self.last_step = -1
 
-    def _on_training_start(self) -> None:
-        n = self.model.num_timesteps
-        self._next = (n // self.every + 1) * self.every
-
     def _on_step(self) -> bool:
-        if self.num_timesteps >= self._next:
-            self._next += self.every
+        if self._due():
             self.record()
         return True
 
@@ -131,7 +144,7 @@ class LearningCurve(BaseCallback):
         self.logger.record("eval/mean_length", row["mean_length"])
 
 
-class RewardHealth(BaseCallback):
+class RewardHealth(_Periodic):
     """Agreement of the visual reward's success decision with the oracle's on visited states.
 
     Every ``every`` steps, writes confusion counts (visual decision vs oracle success) of the
@@ -139,18 +152,14 @@ class RewardHealth(BaseCallback):
     """
 
     def __init__(self, path: Path, every: int) -> None:
-        super().__init__()
-        self.path, self.every = path, every
+        super().__init__(every)
+        self.path = path
         self._reset()
-        self._next = every
 
     def _reset(self) -> None:
         self.counts = np.zeros(4, dtype=np.int64)  # tp fp fn tn
         self.rewards: list[float] = []
         self.probs: list[float] = []
-
-    def _on_training_start(self) -> None:
-        self._next = (self.model.num_timesteps // self.every + 1) * self.every
 
     def _on_step(self) -> bool:
         for info, r in zip(self.locals["infos"], self.locals["rewards"], strict=False):
@@ -160,8 +169,7 @@ class RewardHealth(BaseCallback):
             self.counts[(0 if o else 1) if v else (2 if o else 3)] += 1
             self.rewards.append(float(r))
             self.probs.append(float(info["success_prob"]))
-        if self.num_timesteps >= self._next:
-            self._next += self.every
+        if self._due():
             self.flush()
         return True
 
@@ -188,20 +196,15 @@ class RewardHealth(BaseCallback):
         self._reset()
 
 
-class Checkpoint(BaseCallback):
+class Checkpoint(_Periodic):
     """Every ``every`` steps: model, replay buffer and step count, each written atomically."""
 
     def __init__(self, folder: Path, every: int, on_save: Any = None) -> None:
-        super().__init__()
-        self.folder, self.every, self.on_save = folder, every, on_save
-        self._next = every
-
-    def _on_training_start(self) -> None:
-        self._next = (self.model.num_timesteps // self.every + 1) * self.every
+        super().__init__(every)
+        self.folder, self.on_save = folder, on_save
 
     def _on_step(self) -> bool:
-        if self.num_timesteps >= self._next:
-            self._next += self.every
+        if self._due():
             self.save()
         return True
 
