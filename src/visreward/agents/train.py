@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import csv
 import json
-import shutil
 import sys
 import time
 from pathlib import Path
@@ -211,8 +210,3 @@ def train_run(
     }
     write_json_atomic(out / "train.json", result)
     return result
-
-
-def clean_run(out: Path) -> None:
-    """Delete a run folder (used by tests and by ``--overwrite``)."""
-    shutil.rmtree(out, ignore_errors=True)

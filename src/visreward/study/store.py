@@ -58,10 +58,6 @@ class Store:
         tmp.replace(h)
 
     # -- runs ---------------------------------------------------------------------------
-    def result(self, slug: str) -> dict[str, Any] | None:
-        p = self.run_dir(slug) / "result.json"
-        return json.loads(p.read_text()) if p.exists() else None
-
     def run_digest(self, spec: Any, eval_episodes: int) -> str:
         """Hash of what a run's result depends on: its spec, the evaluation episodes and, for
         visual runs, the config hash of the classifier that rewards it."""
@@ -100,6 +96,3 @@ class Store:
                 "traceback": "".join(traceback.format_exception(exc)),
             },
         )
-
-    def clear_failure(self, slug: str) -> None:
-        (self.run_dir(slug) / "failed.json").unlink(missing_ok=True)
