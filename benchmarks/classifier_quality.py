@@ -37,7 +37,7 @@ def main() -> None:
     archs = args.arch or ["cnn", "tcnn", "fast"]
     cfg = parse_config({"name": "classifiers", "tasks": tasks, "algorithms": ["sac"],
                         "rewards": ["dense"], "seeds": [0], "steps": dict.fromkeys(tasks, 1),
-                        "classifiers": archs, "reward_classifier": archs[0],
+                        "classifiers": archs, "reward_classifiers": [archs[0]],
                         "demos_random": args.random, "demos_noisy": args.noisy})
     store = Store(Path(args.out))
     store.root.mkdir(parents=True, exist_ok=True)

@@ -28,7 +28,7 @@ def main() -> None:
             "rewards": ["dense", "sparse"], "seeds": list(range(args.seeds)),
             "steps": {"pendulum": args.steps}, "eval_episodes": 10,
             "curve_every": args.steps, "curve_episodes": 2, "checkpoint_every": args.steps,
-            "classifiers": ["fast"], "reward_classifier": "fast", "demos_train": 2,
+            "classifiers": ["fast"], "reward_classifiers": ["fast"], "demos_train": 2,
             "demos_test": 2, "classifier_train": {"epochs": 1, "progress_bar": False},
             "workers": workers})
         with tempfile.TemporaryDirectory() as tmp:

@@ -9,7 +9,6 @@ from torch import nn
 
 from visreward.classifiers import ARCHITECTURES, ArchConfig, build_model, count_params_macs
 from visreward.classifiers.engines import inference_copy
-from visreward.classifiers.models import CNNClassifier
 from visreward.errors import ConfigError, UnknownNameError
 
 from .helpers import TINY_CNN, TINY_FAST, TINY_TCNN
@@ -28,7 +27,7 @@ def test_forward_shapes(cfg: ArchConfig) -> None:
 def test_normalize_permutes_channels_not_reshape() -> None:
     rng = np.random.default_rng(0)
     frames = rng.integers(0, 256, size=(2, 160, 160, 3), dtype=np.uint8)
-    x = CNNClassifier.normalize(torch.from_numpy(frames))
+    x = build_model(TINY_CNN).normalize(torch.from_numpy(frames))
     assert x.shape == (2, 3, 160, 160) and x.dtype == torch.float32
     for c in range(3):
         np.testing.assert_allclose(x[:, c].numpy(), frames[..., c] / 255.0, rtol=1e-6)
@@ -39,7 +38,7 @@ def test_registered_macs() -> None:
     assert 30e6 < macs["cnn"] < 50e6
     assert 90e6 < macs["cnn-wide"] < 100e6
     assert macs["fast"] <= macs["cnn"] / 4
-    assert abs(macs["tcnn"] - macs["cnn"]) / macs["cnn"] < 0.1
+    assert abs(macs["tcnn"] - macs["cnn"]) / macs["cnn"] < 0.15
     # analytic check of the first conv of the default cnn: 160*160*8 outputs x 27 MACs
     first = ArchConfig(widths=(8,), head_width=1)
     _, first_macs = count_params_macs(first)
@@ -84,3 +83,25 @@ def test_inference_copy_is_exact(cfg: ArchConfig) -> None:
     with torch.inference_mode():
         a, b = model(x)[0], fast(x)[0]
     torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-5)
+
+
+def test_coordinate_channels() -> None:
+    """``coords``: x and y in [-1, 1] behind the RGB channels, exact in the inference copy
+    and the same under onnxruntime."""
+    from dataclasses import replace
+
+    from visreward.classifiers.engines import OnnxEngine
+
+    cfg = replace(TINY_TCNN, coords=True)
+    model = build_model(cfg).eval()
+    frames = torch.randint(0, 256, (2, 160, 160, 3), dtype=torch.uint8)
+    x = model.normalize(frames)
+    assert x.shape == (2, 5, 160, 160)
+    assert x[0, 3, 0, 0] == -1 and x[0, 3, 0, -1] == 1  # x grows along the width
+    assert x[0, 4, 0, 0] == -1 and x[0, 4, -1, 0] == 1  # y grows down the height
+    assert ArchConfig.from_dict(cfg.to_dict()) == cfg
+    with torch.inference_mode():
+        ref = torch.sigmoid(model(frames)[0]).numpy()
+        torch.testing.assert_close(inference_copy(model)(frames)[0], model(frames)[0])
+    probs, _ = OnnxEngine(model)(frames.numpy())
+    np.testing.assert_allclose(probs, ref, atol=1e-5)

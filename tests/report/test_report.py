@@ -33,7 +33,7 @@ def store(tmp_path):
                     visual = r.startswith("visual")
                     (d / "result.json").write_text(json.dumps({
                         "spec": {"task": t, "algo": a, "reward": r, "seed": s, "steps": 1000,
-                                 "classifier": "x/pendulum-tcnn.pt" if visual else None},
+                                 "classifier": f"x/{t}-tcnn.pt" if visual else None},
                         "train": {"steps": 1000, "wall_s": 120.0 if visual else 60.0,
                                   "steps_per_s": 10.0,
                                   "health": {"agreement": 0.9, "exploitation_suspected": False}
@@ -79,3 +79,40 @@ def test_small_n_warning():
                        "success_rate": [0.9, 0.8, 0.5, 0.4]})
     t = next(t for t in reward_tests(df) if t["comparison"] == "dense vs sparse")
     assert t["n"] == 2 and "cannot reach p < 0.05" in t["warning"]
+
+
+def test_cnn_vs_tcnn_downstream_section(store):
+    """Visual runs rewarded by a second architecture: Tables 4/5 keep the primary one, the
+    downstream section compares both with a Wilcoxon test checked against scipy."""
+    def cnn_success(t, a, r, s):
+        return round(known_success(t, a, r, s) - 0.2 - 0.01 * ALGOS.index(a) - 0.003 * s, 4)
+
+    for t in TASKS:
+        for a in ALGOS:
+            for r in REWARDS[2:]:
+                for s in SEEDS:
+                    src = json.loads((store / "runs" / t / a / r / f"seed{s}" /
+                                      "result.json").read_text())
+                    src["spec"]["classifier"] = f"x/{t}-cnn.pt"
+                    src["spec"]["tag"] = "cnn"
+                    src["eval"]["success_rate"] = cnn_success(t, a, r, s)
+                    d = store / "runs" / t / a / f"{r}@cnn" / f"seed{s}"
+                    d.mkdir(parents=True)
+                    (d / "result.json").write_text(json.dumps(src))
+    (store / "study.json").write_text(json.dumps({"config": {"reward_classifiers": ["tcnn"]}}))
+    df = gather_results(store)
+    assert set(df[df.reward.str.startswith("visual")].reward_arch) == {"tcnn", "cnn"}
+    report = write_report(store).read_text()
+    # Table 4 still shows the T-CNN runs only
+    vals = [100 * known_success("reacher", "td3", "visual-dense", s) for s in SEEDS]
+    row = next(line for line in report.splitlines() if line.startswith("| reacher | TD3 |"))
+    assert f"{np.mean(vals):.1f} ± {np.std(vals):.1f}%" in row
+    section = report.split("## CNN vs T-CNN downstream")[1]
+    keys = [(t, a, r, s) for t in TASKS for a in ALGOS for r in REWARDS[2:] for s in SEEDS]
+    x = [known_success(*k) for k in keys]
+    y = [cnn_success(*k) for k in keys]
+    p = stats.wilcoxon(x, y).pvalue
+    assert f"| tcnn vs cnn | {len(keys)} | " in section and f"{p:.3g}" in section
+    v = [100 * cnn_success("pendulum", a, "visual-sparse", s) for a in ALGOS for s in SEEDS]
+    assert "| pendulum | visual-sparse | " in section
+    assert f"{np.mean(v):.1f} ± {np.std(v):.1f}" in section

@@ -8,7 +8,7 @@ import pytest
 TINY_OVERRIDES = [
     "steps={pendulum: 200}", "eval_episodes=2", "curve_every=100", "curve_episodes=1",
     "checkpoint_every=100", "demos_train=2", "demos_test=2", "classifiers=[fast]",
-    "reward_classifier=fast", "classifier_train={epochs: 1, progress_bar: false}",
+    "reward_classifiers=[fast]", "classifier_train={epochs: 1, progress_bar: false}",
     "overrides={sac: {learning_starts: 50, batch_size: 32, policy_kwargs: {net_arch: [16]}}}",
 ]
 

@@ -40,6 +40,27 @@ def test_config_errors_name_every_bad_value(tmp_path):
         load_config(str(p))
     with pytest.raises(ConfigError, match="neither a preset"):
         load_config("quik")
+    ok = {"name": "x", "tasks": ["pendulum"], "algorithms": ["sac"], "rewards": ["dense"],
+          "seeds": [0], "steps": {"pendulum": 10}}
+    with pytest.raises(ConfigError) as err:
+        parse_config({**ok, "classifiers": ["tcnn"], "reward_classifiers": ["tcnn", "cnn"]})
+    assert "reward_classifiers: 'cnn' is not trained" in str(err.value)
+    with pytest.raises(ConfigError, match="did you mean 'reward_classifiers'"):
+        parse_config({**ok, "reward_classifier": "tcnn"})
+
+
+def test_reward_classifiers_are_a_grid_axis_of_visual_runs(tmp_path):
+    from visreward.study.runner import run_specs
+    from visreward.study.store import Store
+
+    cfg = parse_config({"name": "x", "tasks": ["pendulum"], "algorithms": ["sac"],
+                        "rewards": ["dense", "visual-dense"], "seeds": [0, 1],
+                        "steps": {"pendulum": 10}, "classifiers": ["cnn", "tcnn"],
+                        "reward_classifiers": ["tcnn", "cnn"]})
+    slugs = [s.slug for s in run_specs(cfg, Store(tmp_path))]
+    assert slugs == ["pendulum/sac/dense/seed0", "pendulum/sac/dense/seed1",
+                     "pendulum/sac/visual-dense@tcnn/seed0", "pendulum/sac/visual-dense@tcnn/seed1",
+                     "pendulum/sac/visual-dense@cnn/seed0", "pendulum/sac/visual-dense@cnn/seed1"]
 
 
 def test_quick_preset_end_to_end_via_cli(tmp_path, tiny_overrides):

@@ -40,6 +40,8 @@ class RunSpec:
         eval_episodes: oracle test episodes per learning-curve point.
         checkpoint_every: steps between checkpoints (model + replay buffer).
         threshold: success-threshold override of the task (``None``: the task's).
+        tag: a label appended to the reward in the run's slug (a study sets it to the
+            reward classifier's architecture: ``visual-dense@tcnn``).
     """
 
     task: str
@@ -53,6 +55,7 @@ class RunSpec:
     eval_episodes: int = 10
     checkpoint_every: int = 10000
     threshold: float | None = None
+    tag: str = ""
 
     def __post_init__(self) -> None:
         get_task(self.task)
@@ -69,12 +72,15 @@ class RunSpec:
                 f"reward {self.reward!r} is visual: give a classifier checkpoint "
                 f"(--classifier PATH)"
             )
+        if self.tag and not all(c.isalnum() or c in "-_." for c in self.tag):
+            raise ConfigError(f"tag must be letters, digits, '-', '_' or '.', got {self.tag!r}")
         if not reward.visual and self.classifier:
             raise ConfigError(f"reward {self.reward!r} is an oracle reward; it takes no classifier")
 
     @property
     def slug(self) -> str:
-        return f"{self.task}/{self.algo}/{self.reward}/seed{self.seed}"
+        reward = f"{self.reward}@{self.tag}" if self.tag else self.reward
+        return f"{self.task}/{self.algo}/{reward}/seed{self.seed}"
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

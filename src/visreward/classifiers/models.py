@@ -12,7 +12,9 @@ Widths are configuration (:class:`ArchConfig`); :data:`ARCHITECTURES` names the 
   layer, global average pooling (GAP), a linear success logit.
 * ``tcnn``: shared blocks, then a classification and a timing pathway that, after each
   block, each concatenate the other's output; each pathway ends in conv + GAP and both
-  heads (success logit, progress) read both pooled feature vectors.
+  heads (success logit, progress) read both pooled feature vectors. Its first shared block
+  is a 2x2 stride-2 conv stem (ReLU, BatchNorm) instead of a 3x3 conv at full resolution
+  plus max-pool: 0.73 ms instead of 1.06 ms per frame at batch 1 on 2 cores.
 * ``cnn-wide``: the CNN at 16-32-64-64-128-128 (96 M multiply-adds; about 1.2 ms per frame
   at batch 1 on 2 cores, so the default ``cnn`` is narrower in its first blocks: 39 M).
 * ``tcnn-paper``: the T-CNN at the authors' widths (about 1.3 G multiply-adds per frame).
@@ -50,6 +52,9 @@ class ArchConfig:
         stem_stride: 1 for none; ``s > 1`` puts an ``s x s`` stride-``s`` conv (ReLU,
             BatchNorm) to ``widths[0]`` channels in front; the blocks then take ``widths[1:]``.
         progress_head: a linear progress output (always on for ``tcnn``).
+        coords: append two normalised coordinate channels (x, y in [-1, 1]) to the frame
+            before the first convolution (CoordConv, Liu et al. 2018), so that features can
+            say *where* something is before global average pooling forgets it.
         image_size: side of the square input frames, pixels.
     """
 
@@ -59,6 +64,7 @@ class ArchConfig:
     head_width: int = 128
     stem_stride: int = 1
     progress_head: bool = False
+    coords: bool = False
     image_size: int = IMAGE_SIZE
 
     def __post_init__(self) -> None:
@@ -106,7 +112,7 @@ ARCHITECTURES.register(
     "cnn-wide", ArchConfig(kind="cnn", widths=(16, 32, 64, 64, 128, 128)))
 ARCHITECTURES.register(
     "tcnn", ArchConfig(kind="tcnn", widths=(8, 16, 32, 64), pathway_widths=(64, 64),
-                       head_width=64))
+                       head_width=64, stem_stride=2))
 ARCHITECTURES.register(
     "tcnn-paper", ArchConfig(kind="tcnn", widths=(64, 128, 256, 256), pathway_widths=(128, 64),
                              head_width=64))
@@ -147,10 +153,10 @@ def _head_conv(c_in: int, c_out: int) -> nn.Sequential:
 def _trunk(cfg: ArchConfig) -> tuple[nn.Sequential, int]:
     """Stem (if any) and the (shared) conv blocks; returns the module and its output channels."""
     layers: list[nn.Module] = []
-    c, widths = 3, cfg.widths
+    c, widths = 3 + 2 * cfg.coords, cfg.widths
     if cfg.stem_stride > 1:
         s = cfg.stem_stride
-        layers += [nn.Conv2d(3, widths[0], s, stride=s), nn.ReLU(inplace=True),
+        layers += [nn.Conv2d(c, widths[0], s, stride=s), nn.ReLU(inplace=True),
                    nn.BatchNorm2d(widths[0])]
         c, widths = widths[0], widths[1:]
     for w in widths:
@@ -165,11 +171,21 @@ class _Classifier(nn.Module):
     def __init__(self, cfg: ArchConfig) -> None:
         super().__init__()
         self.cfg = cfg
+        grid = None
+        if cfg.coords:
+            ax = torch.linspace(-1.0, 1.0, cfg.image_size)
+            yy, xx = torch.meshgrid(ax, ax, indexing="ij")
+            grid = torch.stack([xx, yy])[None]
+        self.grid: torch.Tensor | None
+        self.register_buffer("grid", grid, persistent=False)
 
-    @staticmethod
-    def normalize(frames: torch.Tensor) -> torch.Tensor:
-        """(N, H, W, 3) uint8 -> (N, 3, H, W) float32 (channels_last strides, no copy)."""
-        return frames.permute(0, 3, 1, 2).float().mul(INPUT_NORMALIZATION["scale"])
+    def normalize(self, frames: torch.Tensor) -> torch.Tensor:
+        """(N, H, W, 3) uint8 -> (N, 3, H, W) float32 (channels_last strides, no copy), plus
+        the coordinate channels when the architecture has them."""
+        x = frames.permute(0, 3, 1, 2).float().mul(INPUT_NORMALIZATION["scale"])
+        if self.grid is None:
+            return x
+        return torch.cat([x, self.grid.expand(x.shape[0], -1, -1, -1)], dim=1)
 
 
 class CNNClassifier(_Classifier):

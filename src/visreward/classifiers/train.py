@@ -58,7 +58,9 @@ class TrainConfig:
             calibrated, the default), ``"balanced"`` (negatives / positives) or a number.
         patience: epochs without a better validation BCE before stopping (0: never stop).
         min_delta: how much lower the validation BCE must be to count as better.
-        augment: random shifts of up to 4 px and +-10 % brightness on training frames.
+        augment: random shifts of up to ``augment_shift`` px and +-10 % brightness on
+            training frames.
+        augment_shift: the largest shift of ``augment`` in pixels.
         precise_bn: after each epoch, recompute BatchNorm statistics over the training
             frames (one extra forward pass) so eval-mode predictions match training.
         max_minutes: wall-clock cap; training stops after the step that passes it.
@@ -78,6 +80,7 @@ class TrainConfig:
     patience: int = 6
     min_delta: float = 1e-3
     augment: bool = False
+    augment_shift: int = 4
     precise_bn: bool = True
     max_minutes: float = 4.5
     num_threads: int | None = None
@@ -94,6 +97,9 @@ class TrainConfig:
                               f"got {self.pos_weight!r}")
         if isinstance(self.pos_weight, int | float) and self.pos_weight <= 0:
             raise ConfigError(f"pos_weight must be > 0, got {self.pos_weight}")
+        if not isinstance(self.augment_shift, int) or not 0 <= self.augment_shift < 80:
+            raise ConfigError(f"augment_shift must be an integer in [0, 80), got "
+                              f"{self.augment_shift!r}")
         if self.patience < 0 or self.min_delta < 0:
             raise ConfigError(f"patience and min_delta must be >= 0, got {self.patience}, "
                               f"{self.min_delta}")
@@ -229,7 +235,7 @@ def train_classifier(train: DemoDataset, arch: str | ArchConfig = "tcnn", *,
             sums, n_seen, timed_out = np.zeros(3), 0, False
             for frames, success, progress in Batches(tr, cfg.batch_size, shuffle=True, rng=rng):
                 if cfg.augment:
-                    frames = augment_batch(frames, gen)
+                    frames = augment_batch(frames, gen, pad=cfg.augment_shift)
                 loss, bce, mse = _loss(model, frames, success, progress, cfg, pw)
                 opt.zero_grad(set_to_none=True)
                 loss.backward()

@@ -14,7 +14,7 @@ from typing import Any
 import pandas as pd
 
 from visreward.report.curves import plot_curves
-from visreward.report.stats import reward_tests, rliable_estimates
+from visreward.report.stats import paired, reward_tests, rliable_estimates, wilcoxon
 from visreward.report.tables import (
     classifier_table,
     gather_results,
@@ -94,8 +94,9 @@ def _health_section(df: pd.DataFrame) -> list[str]:
         "|---|---|---|",
     ]
     for _, r in vis.iterrows():
+        arch = f"@{r.reward_arch}" if isinstance(r.reward_arch, str) and r.reward_arch else ""
         lines.append(
-            f"| {r.task}/{r.algo}/{r.reward}/seed{r.seed} | {_p(r.agreement)} | "
+            f"| {r.task}/{r.algo}/{r.reward}{arch}/seed{r.seed} | {_p(r.agreement)} | "
             f"{'YES' if r.exploitation_suspected is True else 'no'} |"
         )
     return [*lines, ""]
@@ -119,6 +120,61 @@ def _differences(df: pd.DataFrame) -> list[str]:
     if not out:
         return []
     return ["## Where we differ from the paper (|difference| >= 20 points)", "", *out, ""]
+
+
+def primary_arch(df: pd.DataFrame, config: dict[str, Any]) -> str:
+    """The reward classifier of Tables 4 and 5: the config's first ``reward_classifiers``,
+    else the architecture most visual runs used."""
+    archs = config.get("reward_classifiers") or []
+    if archs:
+        return str(archs[0])
+    vis = df[df.reward.str.startswith("visual")].reward_arch.dropna()
+    return str(vis.mode().iloc[0]) if len(vis) else ""
+
+
+def _downstream_section(df: pd.DataFrame, primary: str) -> list[str]:
+    """CNN vs T-CNN (or any two architectures) as the reward of the same visual runs."""
+    vis = df[df.reward.str.startswith("visual")].copy()
+    archs = sorted(set(vis.reward_arch.dropna()) - {""}, key=lambda a: (a != primary, a))
+    head = ["## CNN vs T-CNN downstream", ""]
+    if len(archs) < 2:
+        return [
+            *head,
+            f"Only {archs[0] if archs else 'one classifier'} rewarded agents in this study; "
+            "list two architectures in `reward_classifiers` for this comparison.",
+            "",
+        ]
+    lines = [
+        *head,
+        "Oracle success rate (%) of the same visual runs rewarded by each classifier "
+        "(mean ± std over seeds and algorithms).",
+        "",
+        "| task | reward | " + " | ".join(archs) + " |",
+        "|---|---|" + "---|" * len(archs),
+    ]
+    for (task, reward), g in vis.groupby(["task", "reward"]):
+        cells = []
+        for a in archs:
+            v = 100 * g[g.reward_arch == a].success_rate
+            cells.append(f"{v.mean():.1f} ± {v.std(ddof=0):.1f}" if len(v) else "–")
+        lines.append(f"| {task} | {reward} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "Paired Wilcoxon tests, pairs matched on (task, algorithm, reward, seed):",
+        "",
+        "| A vs B | n | mean A | mean B | p | note |",
+        "|---|---|---|---|---|---|",
+    ]
+    for other in archs[1:]:
+        x, y = paired(
+            vis, "reward_arch", primary, other, "success_rate", ("task", "algo", "reward", "seed")
+        )
+        t = wilcoxon(x, y)
+        lines.append(
+            f"| {primary} vs {other} | {t['n']} | {_p(t['mean_a'])} | {_p(t['mean_b'])} | "
+            f"{_p(t['p'])} | {t['warning']} |"
+        )
+    return [*lines, ""]
 
 
 def write_report(root: str | Path) -> Path:
@@ -156,7 +212,20 @@ def write_report(root: str | Path) -> Path:
             "![learning curves](curves.png)",
             "",
         ]
+    if "reward_arch" not in df:
+        df["reward_arch"] = ""
+    df["reward_arch"] = df.reward_arch.fillna("").astype(str)
+    primary = primary_arch(df, meta.get("config", {}))
+    everything = df
+    visual = df.reward.str.startswith("visual")
+    df = df[~visual | (df.reward_arch == primary) | (df.reward_arch == "")]
     if len(df):
+        if visual.any():
+            lines += [
+                f"Tables 4 and 5 and the statistics use the visual runs rewarded by "
+                f"`{primary}`; the others appear in the CNN vs T-CNN section.",
+                "",
+            ]
         h4, r4 = table4(df)
         lines += [
             "## Table 4: success rate and mean episode length (mean ± std over seeds)",
@@ -167,14 +236,8 @@ def write_report(root: str | Path) -> Path:
         h5, r5 = table5(df)
         lines += ["## Table 5: training and test times, oracle vs visual", "", markdown(h5, r5)]
         (root / "tables" / "table5.tex").write_text(latex(h5, r5, "Training and test times"))
-        lines += _stats_section(df) + _health_section(df) + _differences(df)
-        lines += [
-            "## CNN vs T-CNN downstream",
-            "",
-            "Only the classifier named by `reward_classifier` rewarded agents in this "
-            "study; a study with agents rewarded by both is needed for this comparison.",
-            "",
-        ]
+        lines += _stats_section(df) + _health_section(everything) + _differences(df)
+        lines += _downstream_section(everything, primary)
     tmp = root / ".report.md.tmp"
     tmp.write_text("\n".join(lines))
     tmp.replace(root / "report.md")

@@ -25,7 +25,19 @@ RESULT_COLUMNS = (
     "agreement",
     "exploitation_suspected",
     "classifier",
+    "reward_arch",
 )
+
+
+def _arch_of(spec: dict[str, Any]) -> str:
+    """The architecture of a visual run's classifier (``""`` for oracle runs): the study's
+    tag, else the checkpoint's file name ``<task>-<arch>.pt`` less the task."""
+    if spec.get("tag"):
+        return str(spec["tag"])
+    if not spec.get("classifier"):
+        return ""
+    stem, prefix = Path(spec["classifier"]).stem, f"{spec['task']}-"
+    return stem[len(prefix):] if stem.startswith(prefix) else stem
 
 
 def gather_results(root: str | Path) -> pd.DataFrame:
@@ -51,6 +63,7 @@ def gather_results(root: str | Path) -> pd.DataFrame:
                 "agreement": health.get("agreement"),
                 "exploitation_suspected": health.get("exploitation_suspected"),
                 "classifier": Path(s["classifier"]).stem if s.get("classifier") else "",
+                "reward_arch": _arch_of(s),
             }
         )
     df = pd.DataFrame(rows, columns=list(RESULT_COLUMNS))

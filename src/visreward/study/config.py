@@ -34,7 +34,10 @@ class StudyConfig:
         curve_every, curve_episodes: learning-curve interval and its oracle episodes.
         checkpoint_every: steps between agent checkpoints.
         classifiers: architectures trained and scored on every task (Table 2).
-        reward_classifier: the architecture whose probability is the visual reward.
+        reward_classifiers: the architectures whose probability is the visual reward: every
+            visual run is trained once per architecture (a grid axis; the first is the
+            primary one of Tables 4 and 5, the others feed the CNN vs T-CNN downstream
+            comparison). Each must be one of ``classifiers``.
         demos_train, demos_test: expert demonstrations per task (paper: 10 and 10).
         demos_random, demos_noisy: extra random-action and noisy-expert episodes added to the
             training demonstrations as (oracle-labelled) negatives; 0 in the paper.
@@ -56,7 +59,7 @@ class StudyConfig:
     curve_episodes: int = 10
     checkpoint_every: int = 20000
     classifiers: tuple[str, ...] = ("cnn", "tcnn")
-    reward_classifier: str = "tcnn"
+    reward_classifiers: tuple[str, ...] = ("tcnn",)
     demos_train: int = 10
     demos_test: int = 10
     demos_random: int = 0
@@ -144,12 +147,17 @@ def _check(d: dict[str, Any]) -> list[str]:
         errors.append(f"max_retries must be an integer >= 0, got {d['max_retries']!r}")
     if d.get("backend", "local") not in BACKENDS:
         errors.append(f"backend must be one of {', '.join(BACKENDS)}, got {d.get('backend')!r}")
-    rc = d.get("reward_classifier", "tcnn")
-    if rc not in (d.get("classifiers") or ["cnn", "tcnn"]):
-        errors.append(
-            f"reward_classifier {rc!r} must be one of classifiers "
-            f"{d.get('classifiers', ['cnn', 'tcnn'])}"
-        )
+    rcs = d.get("reward_classifiers", ["tcnn"])
+    trained = d.get("classifiers") or ["cnn", "tcnn"]
+    if not isinstance(rcs, list) or not rcs or len(set(map(str, rcs))) != len(rcs):
+        errors.append(f"reward_classifiers must be a non-empty list without repeats, got {rcs!r}")
+    else:
+        for rc in rcs:
+            if rc not in trained:
+                errors.append(
+                    f"reward_classifiers: {rc!r} is not trained; it must be one of "
+                    f"classifiers {trained}"
+                )
     ov = d.get("overrides", {})
     if not isinstance(ov, dict) or not all(isinstance(v, dict) for v in ov.values()):
         errors.append(f"overrides must map algorithm -> {{key: value}}, got {ov!r}")
@@ -166,7 +174,7 @@ def parse_config(d: Any, source: str = "<dict>") -> StudyConfig:
     if errors:
         raise ConfigError(f"{source}: invalid study config:\n  - " + "\n  - ".join(errors))
     d = dict(d)
-    for key in ("tasks", "algorithms", "rewards", "seeds", "classifiers"):
+    for key in ("tasks", "algorithms", "rewards", "seeds", "classifiers", "reward_classifiers"):
         if key in d:
             d[key] = tuple(d[key])
     return StudyConfig(**d)

@@ -36,22 +36,23 @@ def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
         for algo in cfg.algorithms:
             for reward in cfg.rewards:
                 visual = get_reward(reward).visual
-                clf = str(store.classifier(task, cfg.reward_classifier)) if visual else None
-                for seed in cfg.seeds:
-                    specs.append(
-                        RunSpec(
-                            task=task,
-                            algo=algo,
-                            reward=reward,
-                            seed=seed,
-                            steps=cfg.steps[task],
-                            classifier=clf,
-                            overrides=dict(cfg.overrides.get(algo, {})),
-                            eval_every=min(cfg.curve_every, cfg.steps[task]),
-                            eval_episodes=cfg.curve_episodes,
-                            checkpoint_every=min(cfg.checkpoint_every, cfg.steps[task]),
+                for arch in cfg.reward_classifiers if visual else (None,):
+                    for seed in cfg.seeds:
+                        specs.append(
+                            RunSpec(
+                                task=task,
+                                algo=algo,
+                                reward=reward,
+                                seed=seed,
+                                steps=cfg.steps[task],
+                                classifier=str(store.classifier(task, arch)) if arch else None,
+                                overrides=dict(cfg.overrides.get(algo, {})),
+                                eval_every=min(cfg.curve_every, cfg.steps[task]),
+                                eval_episodes=cfg.curve_episodes,
+                                checkpoint_every=min(cfg.checkpoint_every, cfg.steps[task]),
+                                tag=arch or "",
+                            )
                         )
-                    )
     return specs
 
 
@@ -82,7 +83,12 @@ def stage_demos(cfg: StudyConfig, store: Store) -> None:
 
 def stage_classifiers(cfg: StudyConfig, store: Store) -> dict[str, dict[str, Any]]:
     """Train every architecture on every task, score it on the test demos (Table 2)."""
-    from visreward.classifiers import SuccessClassifier, evaluate_classifier, train_classifier
+    from visreward.classifiers import (
+        ARCHITECTURES,
+        SuccessClassifier,
+        evaluate_classifier,
+        train_classifier,
+    )
     from visreward.demos.dataset import load_dataset
 
     table: dict[str, dict[str, Any]] = {}
@@ -91,7 +97,10 @@ def stage_classifiers(cfg: StudyConfig, store: Store) -> dict[str, dict[str, Any
         for arch in cfg.classifiers:
             path, scores = store.classifier(task, arch), store.scores(task, arch)
             demos_digest = store.digest_of(store.demos(task, "train"))
-            train_digest = json.dumps([arch, cfg.classifier_train, demos_digest])
+            arch_cfg = ARCHITECTURES.get(arch).to_dict()  # a change of widths retrains
+            train_digest = json.dumps(
+                [arch, arch_cfg, cfg.classifier_train, demos_digest], sort_keys=True
+            )
             if store.matches(path, train_digest) and scores.exists():
                 _log(f"classifier {task}/{arch}: up to date, skipped")
                 table.setdefault(task, {})[arch] = json.loads(scores.read_text())

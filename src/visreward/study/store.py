@@ -5,7 +5,8 @@ Layout under the study folder::
     study.json                         the config and provenance of the last invocation
     demos/<task>-train.h5, -test.h5    + <name>.hash: the config hash that made them
     classifiers/<task>-<arch>.pt       + .json (scores on the test demos) + .hash
-    runs/<task>/<algo>/<reward>/seed<N>/   a training run folder (see agents.train)
+    runs/<task>/<algo>/<reward>[@<arch>]/seed<N>/   a run folder (see agents.train); visual
+                                       runs carry their classifier architecture
         result.json                    written last and atomically: the finished run
         failed.json                    the traceback of a failed attempt
     results.csv                        all results in one table (the report reads it)

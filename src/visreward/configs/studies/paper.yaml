@@ -12,7 +12,7 @@ curve_every: 50000
 curve_episodes: 10
 checkpoint_every: 100000
 classifiers: [cnn, tcnn, fast]
-reward_classifier: tcnn
+reward_classifiers: [tcnn]
 demos_train: 10
 demos_test: 10
 backend: ray

@@ -16,7 +16,7 @@ curve_every: 2500
 curve_episodes: 5
 checkpoint_every: 5000
 classifiers: [cnn, tcnn]
-reward_classifier: tcnn
+reward_classifiers: [tcnn]
 demos_train: 10
 demos_test: 10
 demos_random: 5

@@ -21,7 +21,7 @@ curve_every: 5000
 curve_episodes: 5
 checkpoint_every: 10000
 classifiers: [cnn, tcnn, fast]
-reward_classifier: tcnn
+reward_classifiers: [tcnn]
 demos_train: 10
 demos_test: 10
 demos_random: 5
