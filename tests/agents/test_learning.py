@@ -1,7 +1,8 @@
 """The learning check (slow: ~8 min on 2 cores): run with `bash scripts/test.sh -m slow`.
 
-Pendulum, SAC, 15k steps: `dense` and `visual-dense` (a T-CNN trained on 10 expert demos
-plus 5 random-action episodes as negatives) each reach >= 90% success over 100 test episodes.
+Pendulum, SAC, 15k steps: `dense` and `visual-dense` (a T-CNN trained on the paper-default
+data: 10 expert demonstrations, no extra negatives) each reach >= 90% success over 100 test
+episodes.
 """
 
 import pytest
@@ -19,7 +20,7 @@ from visreward.tasks import get_task
 def test_pendulum_sac_learns(tmp_path, reward):
     clf_path = None
     if reward.startswith("visual"):
-        ds = collect(get_task("pendulum"), 10, seed=0, random_episodes=5, progress=False)
+        ds = collect(get_task("pendulum"), 10, seed=0, progress=False)
         clf, _ = train_classifier(ds, "tcnn", seed=0, progress_bar=False)
         clf_path = str(clf.save(tmp_path / "pendulum-tcnn.pt"))
     spec = RunSpec(task="pendulum", algo="sac", reward=reward, seed=0, steps=15000,

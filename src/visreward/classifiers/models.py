@@ -14,7 +14,10 @@ Widths are configuration (:class:`ArchConfig`); :data:`ARCHITECTURES` names the 
   block, each concatenate the other's output; each pathway ends in conv + GAP and both
   heads (success logit, progress) read both pooled feature vectors. Its first shared block
   is a 2x2 stride-2 conv stem (ReLU, BatchNorm) instead of a 3x3 conv at full resolution
-  plus max-pool: 0.73 ms instead of 1.06 ms per frame at batch 1 on 2 cores.
+  plus max-pool (0.73 ms instead of 1.06 ms per frame at batch 1 on 2 cores), and it reads
+  two coordinate channels besides RGB (``coords``): trained on Pendulum's 10 expert demos,
+  without them it gave P = 0.62 to 0.96 to the pendulum hanging straight down (a vertical
+  rod looks the same up or down once pooled), with them 0.08 to 0.15.
 * ``cnn-wide``: the CNN at 16-32-64-64-128-128 (96 M multiply-adds; about 1.2 ms per frame
   at batch 1 on 2 cores, so the default ``cnn`` is narrower in its first blocks: 39 M).
 * ``tcnn-paper``: the T-CNN at the authors' widths (about 1.3 G multiply-adds per frame).
@@ -112,7 +115,7 @@ ARCHITECTURES.register(
     "cnn-wide", ArchConfig(kind="cnn", widths=(16, 32, 64, 64, 128, 128)))
 ARCHITECTURES.register(
     "tcnn", ArchConfig(kind="tcnn", widths=(8, 16, 32, 64), pathway_widths=(64, 64),
-                       head_width=64, stem_stride=2))
+                       head_width=64, stem_stride=2, coords=True))
 ARCHITECTURES.register(
     "tcnn-paper", ArchConfig(kind="tcnn", widths=(64, 128, 256, 256), pathway_widths=(128, 64),
                              head_width=64))
