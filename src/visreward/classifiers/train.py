@@ -8,7 +8,7 @@ models with a progress head). A held-out set of whole episodes picks the best ep
 validation BCE) and stops training after ``patience`` epochs without improvement. Runs are
 seeded and deterministic on CPU for a fixed thread count. With the defaults the 39 M
 multiply-add ``cnn``/``tcnn`` train on 10 demos x 100 frames in about 1 to 2 minutes on
-2 cores; ``max_minutes`` caps any run.
+2 cores; ``max_minutes`` optionally caps a run (off by default: a cap depends on load).
 """
 
 from __future__ import annotations
@@ -63,7 +63,9 @@ class TrainConfig:
         augment_shift: the largest shift of ``augment`` in pixels.
         precise_bn: after each epoch, recompute BatchNorm statistics over the training
             frames (one extra forward pass) so eval-mode predictions match training.
-        max_minutes: wall-clock cap; training stops after the step that passes it.
+        max_minutes: optional wall-clock cap (``None``, the default: none); training stops
+            after the step that passes it. A cap makes the result depend on the machine's
+            load, so it is off unless asked for; ``epochs`` and ``patience`` bound the time.
         num_threads: PyTorch threads while training (``None``: keep the current count).
         kinds: episode kinds to train on (``None``: all).
         progress_bar: show a tqdm bar with loss and validation metrics.
@@ -82,7 +84,7 @@ class TrainConfig:
     augment: bool = False
     augment_shift: int = 4
     precise_bn: bool = True
-    max_minutes: float = 4.5
+    max_minutes: float | None = None
     num_threads: int | None = None
     kinds: tuple[str, ...] | None = None
     progress_bar: bool = True
@@ -90,7 +92,8 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.epochs < 1 or self.batch_size < 2:
             raise ConfigError(f"need epochs >= 1 and batch_size >= 2, got {self}")
-        if not (self.lr > 0 and self.max_minutes > 0 and self.progress_weight >= 0):
+        if not (self.lr > 0 and (self.max_minutes is None or self.max_minutes > 0)
+                and self.progress_weight >= 0):
             raise ConfigError("lr and max_minutes must be > 0, progress_weight >= 0")
         if isinstance(self.pos_weight, str) and self.pos_weight != "balanced":
             raise ConfigError(f"pos_weight must be None, 'balanced' or a number, "
@@ -242,7 +245,7 @@ def train_classifier(train: DemoDataset, arch: str | ArchConfig = "tcnn", *,
                 opt.step()
                 sums += np.array([loss.item(), bce, mse]) * len(frames)
                 n_seen += len(frames)
-                if time.perf_counter() - start > cfg.max_minutes * 60:
+                if cfg.max_minutes and time.perf_counter() - start > cfg.max_minutes * 60:
                     timed_out = True
                     break
             rec = {"epoch": float(epoch), "train_loss": sums[0] / max(n_seen, 1),
