@@ -8,8 +8,10 @@ completion ``t / (j - 1)`` as ``(N,)`` (``None`` otherwise).
 
 Widths are configuration (:class:`ArchConfig`); :data:`ARCHITECTURES` names the sets in use:
 
-* ``cnn``: six conv blocks (3x3 zero-padded conv, ReLU, BatchNorm, 2x2 max-pool), one conv
-  layer, global average pooling (GAP), a linear success logit.
+* ``cnn``: six conv blocks, one conv layer, global average pooling (GAP), a linear success
+  logit. Blocks 2 to 6 are the paper's (3x3 zero-padded conv, ReLU, BatchNorm, 2x2
+  max-pool); the first is the same 2x2 stride-2 stem, with the same two coordinate channels,
+  as ``tcnn``'s, so that CNN vs T-CNN compares the timing pathway and nothing else.
 * ``tcnn``: shared blocks, then a classification and a timing pathway that, after each
   block, each concatenate the other's output; each pathway ends in conv + GAP and both
   heads (success logit, progress) read both pooled feature vectors. Its first shared block
@@ -18,8 +20,8 @@ Widths are configuration (:class:`ArchConfig`); :data:`ARCHITECTURES` names the 
   two coordinate channels besides RGB (``coords``): trained on Pendulum's 10 expert demos,
   without them it gave P = 0.62 to 0.96 to the pendulum hanging straight down (a vertical
   rod looks the same up or down once pooled), with them 0.08 to 0.15.
-* ``cnn-wide``: the CNN at 16-32-64-64-128-128 (96 M multiply-adds; about 1.2 ms per frame
-  at batch 1 on 2 cores, so the default ``cnn`` is narrower in its first blocks: 39 M).
+* ``cnn-wide``: the paper's CNN structure as written (six 3x3-conv blocks on RGB) at
+  16-32-64-64-128-128 (96 M multiply-adds; about 1.2 ms per frame at batch 1 on 2 cores).
 * ``tcnn-paper``: the T-CNN at the authors' widths (about 1.3 G multiply-adds per frame).
 * ``fast``: a stride-4 4x4 patchify stem, four blocks and a progress head, about 1/4 of the
   default CNN's multiply-adds.
@@ -110,7 +112,8 @@ class ArchConfig:
 
 
 ARCHITECTURES: Registry[ArchConfig] = Registry("classifier architecture")
-ARCHITECTURES.register("cnn", ArchConfig(kind="cnn", widths=(8, 16, 32, 64, 128, 128)))
+ARCHITECTURES.register(
+    "cnn", ArchConfig(kind="cnn", widths=(8, 16, 32, 64, 128, 128), stem_stride=2, coords=True))
 ARCHITECTURES.register(
     "cnn-wide", ArchConfig(kind="cnn", widths=(16, 32, 64, 64, 128, 128)))
 ARCHITECTURES.register(
@@ -120,7 +123,7 @@ ARCHITECTURES.register(
     "tcnn-paper", ArchConfig(kind="tcnn", widths=(64, 128, 256, 256), pathway_widths=(128, 64),
                              head_width=64))
 ARCHITECTURES.register(
-    "fast", ArchConfig(kind="cnn", widths=(12, 16, 32, 64, 128), head_width=96, stem_stride=4,
+    "fast", ArchConfig(kind="cnn", widths=(8, 16, 32, 64, 128), head_width=96, stem_stride=4,
                        progress_head=True))
 
 def resolve_arch(arch: str | ArchConfig) -> tuple[str, ArchConfig]:
