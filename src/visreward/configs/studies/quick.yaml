@@ -1,10 +1,10 @@
 # The README's main job: from nothing to a finished report in <= 15 minutes on 2 cores.
-# Pendulum, SAC, the four paper rewards, one seed; CNN and T-CNN trained and scored, the
-# T-CNN's probability is the visual reward. Beyond the paper: 5 random-action episodes join
-# the 10 expert demos as negatives. Trained on expert demos alone, the classifiers score
-# 1.000 on the test demos yet call the pendulum hanging straight down a success (P = 0.79:
-# expert demos never show it at rest, and global average pooling keeps little of where the
-# rod is), and SAC learns to hang it down (69% success, reward-health agreement 0.61).
+# Pendulum, SAC, the four paper rewards, one seed; CNN and T-CNN trained and scored on the
+# paper's data (10 expert demos for training, 10 for testing), the T-CNN's probability is the
+# visual reward. Both classifiers read two coordinate channels besides RGB: without them,
+# trained on expert demos alone, they scored 1.000 on the test demos yet called the pendulum
+# hanging straight down a success (P = 0.62 to 0.96: a vertical rod looks the same up or
+# down once globally pooled), and SAC learned to hang it down (69% success).
 name: quick
 tasks: [pendulum]
 algorithms: [sac]
@@ -19,6 +19,6 @@ classifiers: [cnn, tcnn]
 reward_classifiers: [tcnn]
 demos_train: 10
 demos_test: 10
-demos_random: 5
+demos_random: 0
 backend: local
 workers: 2
