@@ -147,3 +147,20 @@ def test_failing_run_is_recorded_and_others_go_on(tmp_path, tiny_overrides):
     assert "2 run(s) failed" in r.stderr
     failed = json.loads((out / "runs/pendulum/sac/dense/seed0/failed.json").read_text())
     assert "not_a_sac_option" in failed["traceback"]
+
+
+def test_added_runspec_fields_keep_stored_digests(tmp_path):
+    """A field added to RunSpec later (``tag``) leaves the digests of runs stored before it
+    unchanged while it holds its default, so they are not redone as stale."""
+    import hashlib
+    from dataclasses import replace
+
+    from visreward.agents import RunSpec
+    from visreward.study.store import Store
+
+    spec = RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, steps=10)
+    before = {k: v for k, v in spec.to_dict().items() if k != "tag"}
+    key = json.dumps([before, 5, ""], sort_keys=True, default=str)
+    assert Store(tmp_path).run_digest(spec, 5) == hashlib.sha256(key.encode()).hexdigest()[:16]
+    assert Store(tmp_path).run_digest(replace(spec, tag="x"), 5) != Store(tmp_path).run_digest(
+        spec, 5)

@@ -6,7 +6,7 @@ import json
 import os
 import tempfile
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -84,6 +84,20 @@ class RunSpec:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+    ADDED_FIELDS = ("tag",)
+    """Fields added after the first release: :meth:`identity` leaves them out at their
+    default, so that adding one does not make every stored run look stale."""
+
+    def identity(self) -> dict[str, Any]:
+        """What a run's result depends on (hashed by the study store): :meth:`to_dict` less
+        later-added fields that still hold their default."""
+        d = self.to_dict()
+        defaults = {f.name: f.default for f in fields(self)}
+        for name in self.ADDED_FIELDS:
+            if d.get(name) == defaults[name]:
+                d.pop(name)
+        return d
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> RunSpec:

@@ -29,6 +29,15 @@ def threads_per_worker(workers: int) -> int:
     return max(1, (os.cpu_count() or 1) // max(workers, 1))
 
 
+def _announce_and_run(
+    fn: Callable[[dict[str, Any]], dict[str, Any]], index: int, item: dict[str, Any], started: Any
+) -> dict[str, Any]:
+    """Tell the parent that this item really started (a pool marks a future "running" as
+    soon as it is queued for a worker, one ahead of the free workers), then run it."""
+    started.put(index)
+    return fn(item)
+
+
 class LocalBackend:
     """One run per process in a pool of ``workers`` (spawned: no GL state is inherited)."""
 
@@ -46,18 +55,19 @@ class LocalBackend:
         if not items:
             return
         ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx) as pool:
+        with ctx.Manager() as manager, ProcessPoolExecutor(
+            max_workers=self.workers, mp_context=ctx
+        ) as pool:
+            started = manager.Queue()
             futures: dict[Future[dict[str, Any]], dict[str, Any]] = {
-                pool.submit(fn, it): it for it in items
+                pool.submit(_announce_and_run, fn, i, it, started): it
+                for i, it in enumerate(items)
             }
-            reported: set[int] = set()
             pending = set(futures)
             while pending:
-                for f in pending:
-                    if id(f) not in reported and f.running():
-                        reported.add(id(f))
-                        on_event("running", futures[f], None)
-                finished, pending = wait(pending, timeout=2.0, return_when=FIRST_COMPLETED)
+                finished, pending = wait(pending, timeout=1.0, return_when=FIRST_COMPLETED)
+                while not started.empty():
+                    on_event("running", items[started.get()], None)
                 for f in finished:
                     exc = f.exception()
                     if exc is None:

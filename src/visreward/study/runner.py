@@ -259,7 +259,10 @@ def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
             raise VisrewardError(f"{str(out)!r} is not a study folder (no study.json)")
         from visreward.study.config import parse_config
 
-        cfg = parse_config(json.loads(meta.read_text())["config"], str(meta))
+        stored = dict(json.loads(meta.read_text())["config"])
+        if "reward_classifier" in stored:  # written before reward_classifiers was an axis
+            stored["reward_classifiers"] = [stored.pop("reward_classifier")]
+        cfg = parse_config(stored, str(meta))
     counts = {"done": 0, "stale": 0, "started": 0, "failed": 0, "queued": 0}
     lines = []
     for s in run_specs(cfg, store):

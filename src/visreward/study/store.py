@@ -65,7 +65,7 @@ class Store:
         import hashlib
 
         clf = self.digest_of(Path(spec.classifier)) if spec.classifier else ""
-        key = json.dumps([spec.to_dict(), eval_episodes, clf], sort_keys=True, default=str)
+        key = json.dumps([spec.identity(), eval_episodes, clf], sort_keys=True, default=str)
         return hashlib.sha256(key.encode()).hexdigest()[:16]
 
     def state(self, slug: str, digest: str | None = None) -> str:
