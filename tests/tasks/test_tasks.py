@@ -138,3 +138,18 @@ def test_segmentation_finds_the_goal_markers_and_leaves_rgb_unchanged():
     assert marker_pixels(fenv, fetch.goal_markers)[0] > 0
     env.close()
     fenv.close()
+
+
+def test_pendulum_frames_with_cached_arrow_image_equal_gymnasiums():
+    """render_rgb serves Pendulum's arrow image from memory; the frames stay identical."""
+    import pygame
+
+    task = get_task("pendulum")
+    env = task.make_env()
+    env.reset(seed=3)
+    for u in (-2.0, 0.5, 2.0):
+        env.step(np.array([u], dtype=np.float32))
+        ours = render_rgb(env)
+        assert pygame.image.load.__name__ == "load"  # the cache is gone after rendering
+        np.testing.assert_array_equal(ours, env.unwrapped.render())
+    env.close()

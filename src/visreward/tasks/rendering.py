@@ -13,6 +13,9 @@ Three fixes over a plain ``env.render()``:
 from __future__ import annotations
 
 import os
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -69,6 +72,37 @@ def _draw(env: Any, segmentation: bool = False) -> tuple[Any, np.ndarray]:
     return v, np.ascontiguousarray(rgb[::-1])
 
 
+_IMAGES: dict[str, Any] = {}
+
+
+@contextmanager
+def _cached_image_loads() -> Iterator[None]:
+    """Serve repeated ``pygame.image.load(path)`` calls from memory while rendering.
+
+    Gymnasium's Pendulum loads its torque-arrow image from disk on every frame: 0.58 of its
+    0.74 ms per frame here. The cached surface is only read (scaled copies are drawn), so the
+    frames are identical.
+    """
+    pygame = sys.modules.get("pygame")
+    if pygame is None:
+        yield
+        return
+    load = pygame.image.load
+
+    def cached(file: Any, *args: Any) -> Any:
+        if args or not isinstance(file, str):
+            return load(file, *args)
+        if file not in _IMAGES:
+            _IMAGES[file] = load(file)
+        return _IMAGES[file]
+
+    pygame.image.load = cached
+    try:
+        yield
+    finally:
+        pygame.image.load = load
+
+
 def render_rgb(env: Any) -> np.ndarray:
     """Render one RGB frame (H, W, 3) uint8 of ``env`` (MuJoCo or not), context-safe.
 
@@ -77,7 +111,8 @@ def render_rgb(env: Any) -> np.ndarray:
     Gymnasium also reads depth, ~0.3 ms a frame.
     """
     if not hasattr(env.unwrapped, "mujoco_renderer"):
-        frame = env.unwrapped.render()
+        with _cached_image_loads():
+            frame = env.unwrapped.render()
         if frame is None:
             raise RuntimeError("env.render() returned None: make the env with "
                                "render_mode='rgb_array'")
