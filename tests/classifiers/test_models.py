@@ -38,8 +38,8 @@ def test_registered_macs() -> None:
     assert 30e6 < macs["cnn"] < 50e6
     assert 90e6 < macs["cnn-wide"] < 100e6
     assert macs["fast"] <= macs["cnn"] / 4
-    assert abs(macs["tcnn"] - macs["cnn"]) / macs["cnn"] < 0.15
-    # analytic check of the first conv of the default cnn: 160*160*8 outputs x 27 MACs
+    assert abs(macs["tcnn"] - macs["cnn"]) / macs["cnn"] < 0.1
+    # analytic check of a full-resolution first conv (no stem): 160*160*8 outputs x 27 MACs
     first = ArchConfig(widths=(8,), head_width=1)
     _, first_macs = count_params_macs(first)
     head_macs = 80 * 80 * 1 * 8 * 9 + 1

@@ -6,7 +6,7 @@
 Loss: ``BCE(success logit) + progress_weight * MSE(progress)`` (the second term only for
 models with a progress head). A held-out set of whole episodes picks the best epoch (lowest
 validation BCE) and stops training after ``patience`` epochs without improvement. Runs are
-seeded and deterministic on CPU for a fixed thread count. With the defaults the 39 M
+seeded and deterministic on CPU for a fixed thread count. With the defaults the 35 M
 multiply-add ``cnn``/``tcnn`` train on 10 demos x 100 frames in about 1 to 2 minutes on
 2 cores; ``max_minutes`` optionally caps a run (off by default: a cap depends on load).
 """

@@ -94,7 +94,7 @@ def _health_section(df: pd.DataFrame) -> list[str]:
         "|---|---|---|",
     ]
     for _, r in vis.iterrows():
-        arch = f"@{r.reward_arch}" if isinstance(r.reward_arch, str) and r.reward_arch else ""
+        arch = f"@{r.reward_arch}" if r.reward_arch else ""  # "" for oracle runs
         lines.append(
             f"| {r.task}/{r.algo}/{r.reward}{arch}/seed{r.seed} | {_p(r.agreement)} | "
             f"{'YES' if r.exploitation_suspected is True else 'no'} |"

@@ -147,8 +147,8 @@ def _check(d: dict[str, Any]) -> list[str]:
         errors.append(f"max_retries must be an integer >= 0, got {d['max_retries']!r}")
     if d.get("backend", "local") not in BACKENDS:
         errors.append(f"backend must be one of {', '.join(BACKENDS)}, got {d.get('backend')!r}")
-    rcs = d.get("reward_classifiers", ["tcnn"])
-    trained = d.get("classifiers") or ["cnn", "tcnn"]
+    rcs = d.get("reward_classifiers", list(StudyConfig.reward_classifiers))  # the defaults
+    trained = d.get("classifiers") or list(StudyConfig.classifiers)
     if not isinstance(rcs, list) or not rcs or len(set(map(str, rcs))) != len(rcs):
         errors.append(f"reward_classifiers must be a non-empty list without repeats, got {rcs!r}")
     else:
