@@ -129,3 +129,12 @@ def test_classifier_pickles_and_predicts_the_same(tiny_tcnn):
     before = clf.predict(frames)
     copy = pickle.loads(pickle.dumps(clf))
     np.testing.assert_array_equal(copy.predict(frames), before)
+
+
+def test_warm_up_builds_the_engine_before_first_use(saved: Path, test_ds: DemoDataset) -> None:
+    clf = SuccessClassifier.load(saved, engine="torch")
+    assert clf._engine is None
+    assert clf.warm_up() is clf and clf._engine is not None
+    frames = test_ds.frame_set().frames[:3]
+    np.testing.assert_array_equal(clf.predict(frames),
+                                  SuccessClassifier.load(saved, engine="torch").predict(frames))

@@ -117,7 +117,8 @@ def write_json_atomic(path: Path, obj: Any) -> None:
 
 
 def load_classifier(spec: RunSpec) -> FrameClassifier | None:
-    """The run's classifier, checked against the run's task and camera."""
+    """The run's classifier, checked against the run's task and camera, its inference engine
+    built and warmed up (with the PyTorch thread count set at the time of the call)."""
     if spec.classifier is None:
         return None
     from visreward.classifiers import SuccessClassifier
@@ -130,7 +131,7 @@ def load_classifier(spec: RunSpec) -> FrameClassifier | None:
             f"reward {spec.reward!r} needs a classifier with a progress head "
             f"(tcnn), {spec.classifier!r} has none"
         )
-    return clf
+    return clf.warm_up()
 
 
 def env_factory(spec: RunSpec, render: bool | None = None) -> Callable[[], gym.Env]:

@@ -112,12 +112,14 @@ def train_run(
     task = get_task(spec.task, threshold=spec.threshold)
     params = hyperparams(spec.algo, spec.task, spec.overrides)
     check_hyperparams(spec.algo, params)
-    classifier = load_classifier(spec)  # fail early on a bad checkpoint
     vec_kind = params.get("vec_env", "dummy")
     if vec_kind not in ("dummy", "subproc"):
         raise ConfigError(f"vec_env must be 'dummy' or 'subproc', got {vec_kind!r}")
     if torch_threads:
         torch.set_num_threads(torch_threads)
+    # fail early on a bad checkpoint; its engine is built here, with the threads just set,
+    # so that the ONNX export is not timed as training
+    classifier = load_classifier(spec)
     ckpt = out / "checkpoints"
     start_steps = 0
     if out.exists() and (out / "config.json").exists():

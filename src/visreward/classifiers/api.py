@@ -139,6 +139,14 @@ class SuccessClassifier:
                                        image_size=self.image_size)
         return self._engine
 
+    def warm_up(self) -> SuccessClassifier:
+        """Build the engine now and run one blank frame through it, so that the ONNX export
+        (about 1 s) and the first call's allocations happen at set-up, not inside a timed
+        training or test loop. Returns ``self``."""
+        s = self.image_size
+        self._run(np.zeros((1, s, s, 3), dtype=np.uint8))
+        return self
+
     def set_engine(self, engine: str, num_threads: int | None = None) -> None:
         """Switch engine or thread count; the engine is rebuilt on the next call."""
         if engine not in ENGINES:
