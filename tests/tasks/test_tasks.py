@@ -1,3 +1,4 @@
+import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
@@ -153,3 +154,29 @@ def test_pendulum_frames_with_cached_arrow_image_equal_gymnasiums():
         assert pygame.image.load.__name__ == "load"  # the cache is gone after rendering
         np.testing.assert_array_equal(ours, env.unwrapped.render())
     env.close()
+
+
+def test_fetch_goals_are_reachable_and_seeded():
+    from visreward.tasks.builtin import FETCH_GOAL_MIN_Z
+
+    task = get_task("fetch-reach")
+    assert task.revision == 2 and task.revision_tag == ":rev2"
+    assert get_task("reacher").revision_tag == ""  # unrevised tasks keep their old hashes
+    env = task.make_env(render=False)
+    raw = gym.make("FetchReach-v4")  # gymnasium-robotics as shipped, for comparison
+    low = 0
+    for seed in range(40):  # seed 0's raw goal is below the floor (z = 0.397)
+        obs, _ = env.reset(seed=seed)
+        goal = env.unwrapped.goal.copy()
+        assert goal[2] >= FETCH_GOAL_MIN_Z
+        np.testing.assert_array_equal(obs["desired_goal"], goal)
+        raw_obs, _ = raw.reset(seed=seed)
+        if raw_obs["desired_goal"][2] < FETCH_GOAL_MIN_Z:
+            low += 1
+        else:  # a reachable goal is left as gymnasium-robotics drew it
+            np.testing.assert_array_equal(raw_obs["desired_goal"], goal)
+        obs2, _ = env.reset(seed=seed)
+        np.testing.assert_array_equal(obs2["desired_goal"], goal)
+    assert low >= 1
+    env.close()
+    raw.close()

@@ -67,7 +67,8 @@ def stage_demos(cfg: StudyConfig, store: Store) -> None:
             ("test", cfg.demos_test, TEST_SEED, 0, 0),
         ):
             path = store.demos(task, split)
-            digest = f"{task}:{split}:{n}:{seed}:random{rnd}:noisy{noisy}"
+            digest = (f"{task}:{split}:{n}:{seed}:random{rnd}:noisy{noisy}"
+                      f"{get_task(task).revision_tag}")
             if store.matches(path, digest):
                 _log(f"demos {task}/{split}: up to date, skipped")
                 continue

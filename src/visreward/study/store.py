@@ -64,8 +64,14 @@ class Store:
         visual runs, the config hash of the classifier that rewards it."""
         import hashlib
 
+        from visreward.tasks import get_task
+
         clf = self.digest_of(Path(spec.classifier)) if spec.classifier else ""
-        key = json.dumps([spec.identity(), eval_episodes, clf], sort_keys=True, default=str)
+        parts = [spec.identity(), eval_episodes, clf]
+        rev = get_task(spec.task).revision_tag
+        if rev:  # appended only for revised tasks: older hashes stay valid
+            parts.append(rev)
+        key = json.dumps(parts, sort_keys=True, default=str)
         return hashlib.sha256(key.encode()).hexdigest()[:16]
 
     def state(self, slug: str, digest: str | None = None) -> str:

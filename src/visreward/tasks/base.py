@@ -69,7 +69,11 @@ class Task:
         env_kwargs: extra keyword arguments for ``gym.make``.
         measure_name: a label for the measure in tables, e.g. ``"D_R [m]"``.
         episode_steps: episode length (100 in the paper).
-        setup: optional hook run on the freshly made env (e.g. set a 2D screen size).
+        setup: optional hook run on the freshly made env (e.g. set a 2D screen size); it
+            may return a wrapped env, which ``make_env`` then returns.
+        revision: the version of the task's definition; bump it when a change alters what
+            the env does (goals, dynamics), so that stored demos, classifiers and runs made
+            under the old definition are redone rather than reused.
     """
 
     name: str
@@ -82,7 +86,8 @@ class Task:
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
     measure_name: str = "measure"
     episode_steps: int = EPISODE_STEPS
-    setup: Callable[[gym.Env], None] | None = None
+    setup: Callable[[gym.Env], gym.Env | None] | None = None
+    revision: int = 1
 
     def __post_init__(self) -> None:
         if not self.threshold > 0:
@@ -113,7 +118,7 @@ class Task:
         if model is not None:
             make_render_cheap(model)
         if self.setup is not None:
-            self.setup(env)
+            env = self.setup(env) or env
         return env
 
     @property
@@ -146,7 +151,14 @@ class Task:
             "episode_steps": self.episode_steps,
             "measure_name": self.measure_name,
             "camera": None if self.camera is None else self.camera.to_dict(),
+            "revision": self.revision,
         }
+
+    @property
+    def revision_tag(self) -> str:
+        """``""`` for revision 1, else ``":rev<N>"``: appended to stage hashes, so that hashes
+        made before revisions existed stay valid for unchanged tasks."""
+        return "" if self.revision == 1 else f":rev{self.revision}"
 
 
 def ensure_registered(env_id: str) -> None:

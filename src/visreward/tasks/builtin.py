@@ -60,7 +60,39 @@ _FETCH_OFFSCREEN_BODIES = (
 HIDDEN_GEOM_GROUP = 5
 
 
-def _fetch_setup(env: gym.Env) -> None:
+FETCH_GOAL_MIN_Z = 0.42
+"""Lowest goal height (m) of the ``fetch-reach`` task. gymnasium-robotics samples goals in a
+0.15 m cube around the gripper's start, down to z = 0.385, but the gripper's grip point goes
+no lower than about z = 0.417 (its fingers meet the table). Under the paper's 1 cm threshold
+every goal below about 0.407 is out of reach for any policy: 14 of 200 seeds (7 %), the whole
+of the scripted expert's failures, and the cause of all-negative demonstrations that look
+like success. Goals below this height are drawn again (see :class:`ReachableGoal`)."""
+
+
+class ReachableGoal(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
+    """Fetch: after each reset, draw the goal again (from the env's own seeded ``np_random``,
+    with its own ``_sample_goal``) until it is at least ``min_z`` high, and return the
+    observation of that goal. Deterministic for a given reset seed."""
+
+    def __init__(self, env: gym.Env, min_z: float = FETCH_GOAL_MIN_Z, max_draws: int = 1000):
+        gym.utils.RecordConstructorArgs.__init__(self, min_z=min_z, max_draws=max_draws)
+        gym.Wrapper.__init__(self, env)
+        self.min_z, self.max_draws = float(min_z), int(max_draws)
+
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(seed=seed, options=options)
+        u: Any = self.env.unwrapped
+        if u.goal[2] >= self.min_z:
+            return obs, info
+        for _ in range(self.max_draws):
+            u.goal = u._sample_goal().copy()
+            if u.goal[2] >= self.min_z:
+                return u._get_obs(), info
+        raise RuntimeError(f"no goal at z >= {self.min_z} in {self.max_draws} draws")
+
+
+def _fetch_setup(env: gym.Env) -> gym.Env:
     import mujoco
 
     model: Any = env.unwrapped.model  # type: ignore[attr-defined]
@@ -68,6 +100,7 @@ def _fetch_setup(env: gym.Env) -> None:
         bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
         if bid >= 0:
             model.geom_group[model.geom_bodyid == bid] = HIDDEN_GEOM_GROUP
+    return ReachableGoal(env)
 
 
 def _expert(name: str) -> Any:
@@ -130,5 +163,6 @@ BUILTIN_TASKS: tuple[Task, ...] = (
         goal_markers=(GoalMarker("site", "target0"),),
         measure_name="D_F [m]",
         setup=_fetch_setup,
+        revision=2,  # 2: goals below FETCH_GOAL_MIN_Z are drawn again
     ),
 )
