@@ -6,7 +6,9 @@ the time to collect the paper's 20 demonstrations (10 train + 10 test).
 Visibility uses MuJoCo's segmentation rendering: a state counts as visible when every goal
 marker of the task (the target; for Pusher also the object) covers at least one pixel.
 It is measured on ``--states`` random states (a reset, then a random number of random
-steps) and on every 10th frame of the expert episodes.
+steps) and on every 10th frame of the expert episodes. "shown %" also counts a goal that is
+hidden but drawn through its occluder by the task's x-ray (``Task.xray``: Fetch), i.e. on
+screen; for other tasks it equals "visible %".
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 
 from visreward.demos.collect import TEST_SEED, TRAIN_SEED, collect, record_episode
 from visreward.tasks import TASKS, Task, get_task
-from visreward.tasks.rendering import marker_pixels, render_rgb
+from visreward.tasks.rendering import marker_pixels, render_rgb, xray_pixels
 
 
 def _step_render_ms(task: Task, n: int = 300) -> tuple[float, float]:
@@ -41,10 +43,12 @@ def _step_render_ms(task: Task, n: int = 300) -> tuple[float, float]:
     return 1000 * step_t / n, 1000 * render_t / n
 
 
-def _random_visibility(task: Task, states: int) -> tuple[float, float]:
+def _random_visibility(task: Task, states: int) -> tuple[float, float, float]:
+    """(% of states with every marker directly visible, % with the goal shown in the frame,
+    directly or drawn through the arm by the task's x-ray, median marker pixels)."""
     env = task.make_env()
     rng = np.random.default_rng(0)
-    visible, pixels = [], []
+    visible, shown, pixels = [], [], []
     for i in range(states):
         env.reset(seed=10_000 + i)
         env.action_space.seed(i)
@@ -52,9 +56,11 @@ def _random_visibility(task: Task, states: int) -> tuple[float, float]:
             env.step(env.action_space.sample())
         px = marker_pixels(env, task.goal_markers)
         visible.append(min(px) > 0)
+        shown.append(visible[-1] or (task.xray and xray_pixels(env) > 0))
         pixels.append(min(px))
     env.close()
-    return 100.0 * float(np.mean(visible)), float(np.median(pixels))
+    return (100.0 * float(np.mean(visible)), 100.0 * float(np.mean(shown)),
+            float(np.median(pixels)))
 
 
 def _expert(task: Task, episodes: int) -> tuple[float, float, float]:
@@ -83,7 +89,7 @@ def main() -> None:
     p.add_argument("--states", type=int, default=200)
     args = p.parse_args()
     names = args.task or TASKS.names()
-    header = (f"{'task':12s} {'step ms':>8s} {'render ms':>9s} {'visible %':>9s} "
+    header = (f"{'task':12s} {'step ms':>8s} {'render ms':>9s} {'visible %':>9s} {'shown %':>7s} "
               f"{'(px med)':>8s} {'vis expert %':>12s} {'expert succ %':>13s} "
               f"{'mean len':>8s} {'20 demos s':>10s}")
     rows = []
@@ -91,15 +97,15 @@ def main() -> None:
         task = get_task(name)
         step_ms, render_ms = _step_render_ms(task)
         if task.goal_markers:
-            vis, px = _random_visibility(task, args.states)
-        else:
-            vis, px = float("nan"), float("nan")  # 2-D render: the whole scene is always shown
+            vis, shown, px = _random_visibility(task, args.states)
+        else:  # 2-D render: the whole scene is always shown
+            vis = shown = px = float("nan")
         succ, length, vis_exp = _expert(task, args.episodes)
         t0 = time.perf_counter()
         collect(task, 10, TRAIN_SEED, progress=False)
         collect(task, 10, TEST_SEED, progress=False)
         demo_s = time.perf_counter() - t0
-        rows.append(f"{name:12s} {step_ms:8.2f} {render_ms:9.2f} {vis:9.1f} {px:8.0f} "
+        rows.append(f"{name:12s} {step_ms:8.2f} {render_ms:9.2f} {vis:9.1f} {shown:7.1f} {px:8.0f} "
                     f"{vis_exp:12.1f} {succ:13.1f} {length:8.1f} {demo_s:10.1f}")
         print(rows[-1], flush=True)
     print()

@@ -160,7 +160,7 @@ def test_fetch_goals_are_reachable_and_seeded():
     from visreward.tasks.builtin import FETCH_GOAL_MIN_Z
 
     task = get_task("fetch-reach")
-    assert task.revision == 2 and task.revision_tag == ":rev2"
+    assert task.revision == 3 and task.revision_tag == ":rev3"
     assert get_task("reacher").revision_tag == ""  # unrevised tasks keep their old hashes
     env = task.make_env(render=False)
     raw = gym.make("FetchReach-v4")  # gymnasium-robotics as shipped, for comparison
@@ -180,3 +180,42 @@ def test_fetch_goals_are_reachable_and_seeded():
     assert low >= 1
     env.close()
     raw.close()
+
+
+def test_fetch_xray_draws_the_target_through_the_arm():
+    import mujoco
+
+    from visreward.tasks.rendering import XRAY_ATTR, _draw, render_segmentation, xray_pixels
+
+    task = get_task("fetch-reach")
+    assert task.xray
+    env = task.make_env()
+    sid = mujoco.mj_name2id(env.unwrapped.model, mujoco.mjtObj.mjOBJ_SITE, "target0")
+    env.reset(seed=10_000)
+    seg = render_segmentation(env)
+    seen = (seg[..., 0] == int(mujoco.mjtObj.mjOBJ_SITE)) & (seg[..., 1] == sid)
+    assert seen.sum() > 20  # an unoccluded target at reset
+    with_xray = render_rgb(env)
+    cfg = getattr(env.unwrapped, XRAY_ATTR)
+    delattr(env.unwrapped, XRAY_ATTR)
+    plain = render_rgb(env)
+    setattr(env.unwrapped, XRAY_ATTR, cfg)
+    changed = (with_xray != plain).any(axis=-1)
+    # the projected disc lies on the rendered sphere: it changes pixels only there and at
+    # its rim, and its pixel count matches the sphere's
+    assert changed.sum() > 0 and (changed & ~seen).sum() <= 0.25 * seen.sum()
+    assert abs(xray_pixels(env) - int(seen.sum())) <= 0.25 * seen.sum()
+    assert not (with_xray[~changed] != plain[~changed]).any()
+    # move the goal behind the gripper, as seen from the camera
+    u = env.unwrapped
+    grip = u._utils.get_site_xpos(u.model, u.data, "robot0:grip").copy()
+    v, _ = _draw(env)
+    cam = mujoco.mjv_averageCamera(v.scn.camera[0], v.scn.camera[1])
+    u.goal = grip + 0.08 * np.asarray(cam.forward)  # 8 cm behind the gripper, seen from the camera
+    seg = render_segmentation(env)
+    hidden = (seg[..., 0] == int(mujoco.mjtObj.mjOBJ_SITE)) & (seg[..., 1] == sid)
+    frame = render_rgb(env)
+    assert hidden.sum() < xray_pixels(env)  # (partly) hidden, yet drawn through
+    red = frame[..., 0].astype(int) - frame[..., 2].astype(int) > 60
+    assert red.sum() >= 0.8 * xray_pixels(env)
+    env.close()

@@ -71,6 +71,9 @@ class Task:
         episode_steps: episode length (100 in the paper).
         setup: optional hook run on the freshly made env (e.g. set a 2D screen size); it
             may return a wrapped env, which ``make_env`` then returns.
+        xray: draw the goal markers through whatever hides them in RGB frames (a half-and-
+            half blend of the marker's colour, one extra render pass; see
+            :func:`visreward.tasks.rendering.enable_xray`).
         revision: the version of the task's definition; bump it when a change alters what
             the env does (goals, dynamics), so that stored demos, classifiers and runs made
             under the old definition are redone rather than reused.
@@ -87,6 +90,7 @@ class Task:
     measure_name: str = "measure"
     episode_steps: int = EPISODE_STEPS
     setup: Callable[[gym.Env], gym.Env | None] | None = None
+    xray: bool = False
     revision: int = 1
 
     def __post_init__(self) -> None:
@@ -119,6 +123,10 @@ class Task:
             make_render_cheap(model)
         if self.setup is not None:
             env = self.setup(env) or env
+        if render and self.xray and self.goal_markers:
+            from visreward.tasks.rendering import enable_xray
+
+            enable_xray(env, self.goal_markers)
         return env
 
     @property
@@ -151,6 +159,7 @@ class Task:
             "episode_steps": self.episode_steps,
             "measure_name": self.measure_name,
             "camera": None if self.camera is None else self.camera.to_dict(),
+            "xray": self.xray,
             "revision": self.revision,
         }
 

@@ -163,6 +163,7 @@ BUILTIN_TASKS: tuple[Task, ...] = (
         goal_markers=(GoalMarker("site", "target0"),),
         measure_name="D_F [m]",
         setup=_fetch_setup,
-        revision=2,  # 2: goals below FETCH_GOAL_MIN_Z are drawn again
+        xray=True,  # the arm's links hide the target in ~3% of states from any camera tried
+        revision=3,  # 2: goals below FETCH_GOAL_MIN_Z are drawn again; 3: x-ray target
     ),
 )

@@ -8,6 +8,10 @@ Three fixes over a plain ``env.render()``:
   does not, so with two MuJoCo envs alive in one process the first one renders into the
   second one's context and returns wrong frames;
 * segmentation frames (object type and id per pixel) for measuring goal visibility.
+
+Optionally (:func:`enable_xray`, a task's ``xray`` flag) spherical goal markers are drawn
+*through* whatever hides them: each marker's disc, projected with the scene's camera, is
+blended half and half with the frame, so a target behind the arm shows as a red tint on it.
 """
 
 from __future__ import annotations
@@ -103,6 +107,107 @@ def _cached_image_loads() -> Iterator[None]:
         pygame.image.load = load
 
 
+XRAY_ATTR = "_visreward_xray"
+"""Attribute of the unwrapped env holding its x-ray markers (set by :func:`enable_xray`)."""
+
+def marker_objects(model: Any, markers: Any) -> list[tuple[int, np.ndarray]]:
+    """``(mjtObj type, ids)`` of each goal marker (``GoalMarker``) of ``model``."""
+    import mujoco
+
+    out = []
+    for m in markers:
+        if m.kind == "site":
+            sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, m.name)
+            if sid < 0:
+                raise ValueError(f"no site named {m.name!r} in the model")
+            out.append((int(mujoco.mjtObj.mjOBJ_SITE), np.array([sid])))
+        elif m.kind == "body":
+            bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, m.name)
+            if bid < 0:
+                raise ValueError(f"no body named {m.name!r} in the model")
+            gids = np.flatnonzero((model.geom_bodyid == bid) & (model.geom_rgba[:, 3] > 0))
+            out.append((int(mujoco.mjtObj.mjOBJ_GEOM), gids))
+        else:
+            gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, m.name)
+            if gid < 0:
+                raise ValueError(f"no geom named {m.name!r} in the model")
+            out.append((int(mujoco.mjtObj.mjOBJ_GEOM), np.array([gid])))
+    return out
+
+
+def enable_xray(env: Any, markers: Any, alpha: float = 0.5) -> None:
+    """Draw ``markers`` (spheres) through occluders in every :func:`render_rgb` frame of
+    ``env``: the pixels of a marker's projected disc become ``(1 - alpha) * frame + alpha *
+    marker colour``, whether the marker is seen or hidden there."""
+    import mujoco
+
+    if not 0.0 < alpha <= 1.0:
+        raise ValueError(f"x-ray alpha must be in (0, 1], got {alpha}")
+    model = env.unwrapped.model
+    objs = {(t, int(i)) for t, ids in marker_objects(model, markers) for i in ids}
+    sphere = int(mujoco.mjtGeom.mjGEOM_SPHERE)
+    for t, i in objs:
+        kind = (model.site_type if t == int(mujoco.mjtObj.mjOBJ_SITE) else model.geom_type)[i]
+        if int(kind) != sphere:
+            raise ValueError(f"x-ray markers must be spheres; marker object {i} has MuJoCo "
+                             f"geom type {int(kind)}")
+    setattr(env.unwrapped, XRAY_ATTR, (frozenset(objs), float(alpha)))
+
+
+_Disc = tuple[slice, slice, np.ndarray, np.ndarray]  # rows, cols, inside mask, RGB colour
+
+
+def _xray_discs(env: Any, v: Any) -> list[_Disc] | None:
+    """The x-ray markers of the scene ``v`` last drew, projected into the frame as discs
+    (row slice, column slice, mask inside that box, colour 0-255); ``None`` when ``env``
+    has no x-ray markers. Markers are spheres, projected with the scene's GL camera as
+    ``mjr_render`` sets up its frustum, so no second render pass is needed."""
+    import mujoco
+
+    cfg = getattr(env.unwrapped, XRAY_ATTR, None)
+    if cfg is None:
+        return None
+    objs, _alpha = cfg
+    scn = v.scn
+    h, w = v.viewport.height, v.viewport.width
+    cam = mujoco.mjv_averageCamera(scn.camera[0], scn.camera[1])  # the two eyes: mono view
+    pos, fwd, up = (np.asarray(a, dtype=np.float64) for a in (cam.pos, cam.forward, cam.up))
+    right = np.cross(fwd, up)
+    near, bottom, top = cam.frustum_near, cam.frustum_bottom, cam.frustum_top
+    half_w = 0.5 * w / h * (top - bottom)  # mjr_render matches the viewport's aspect
+    discs: list[_Disc] = []
+    for i in range(scn.ngeom):
+        g = scn.geoms[i]
+        if (int(g.objtype), int(g.objid)) not in objs:
+            continue
+        d = np.asarray(g.pos, dtype=np.float64) - pos
+        z = float(d @ fwd)
+        if z <= near:
+            continue
+        px_per_m = near / z * w / (2 * half_w)
+        u = (float(d @ right) * near / z - (cam.frustum_center - half_w)) / (2 * half_w) * w
+        row = h - (float(d @ up) * near / z - bottom) / (top - bottom) * h
+        r = float(g.size[0]) * px_per_m
+        r0, r1 = max(int(row - r) - 1, 0), min(int(row + r) + 2, h)
+        c0, c1 = max(int(u - r) - 1, 0), min(int(u + r) + 2, w)
+        if r0 >= r1 or c0 >= c1:
+            continue  # off-frame
+        rr, cc = np.ogrid[r0:r1, c0:c1]
+        inside = (cc + 0.5 - u) ** 2 + (rr + 0.5 - row) ** 2 <= r * r  # pixel centres
+        colour = 255.0 * np.asarray(g.rgba[:3], dtype=np.float64)
+        discs.append((slice(r0, r1), slice(c0, c1), inside, colour))
+    return discs
+
+
+def xray_pixels(env: Any) -> int:
+    """Pixels the x-ray markers cover in the next frame, seen or hidden (0 without x-ray)."""
+    v, rgb = _draw(env)
+    mask = np.zeros(rgb.shape[:2], dtype=bool)
+    for rows, cols, inside, _ in _xray_discs(env, v) or []:
+        mask[rows, cols] |= inside
+    return int(mask.sum())
+
+
 def render_rgb(env: Any) -> np.ndarray:
     """Render one RGB frame (H, W, 3) uint8 of ``env`` (MuJoCo or not), context-safe.
 
@@ -117,7 +222,14 @@ def render_rgb(env: Any) -> np.ndarray:
             raise RuntimeError("env.render() returned None: make the env with "
                                "render_mode='rgb_array'")
         return np.ascontiguousarray(frame, dtype=np.uint8)
-    return _draw(env)[1]
+    v, rgb = _draw(env)
+    discs = _xray_discs(env, v)
+    if discs:
+        alpha = getattr(env.unwrapped, XRAY_ATTR)[1]
+        for rows, cols, inside, colour in discs:
+            box = rgb[rows, cols]
+            box[inside] = np.rint((1.0 - alpha) * box[inside] + alpha * colour)
+    return rgb
 
 
 def render_segmentation(env: Any) -> np.ndarray:
@@ -138,29 +250,8 @@ def render_segmentation(env: Any) -> np.ndarray:
 
 
 def marker_pixels(env: Any, markers: Any) -> list[int]:
-    """Pixels of each goal marker (``GoalMarker``) in the current segmentation frame."""
-    import mujoco
-
-    model = env.unwrapped.model
+    """Pixels of each goal marker (``GoalMarker``) in the current segmentation frame: where
+    the marker itself is the nearest surface (x-ray tints do not count)."""
     seg = render_segmentation(env)
-    counts = []
-    for m in markers:
-        if m.kind == "site":
-            sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, m.name)
-            if sid < 0:
-                raise ValueError(f"no site named {m.name!r} in the model")
-            hit = (seg[..., 0] == int(mujoco.mjtObj.mjOBJ_SITE)) & (seg[..., 1] == sid)
-        else:
-            if m.kind == "body":
-                bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, m.name)
-                if bid < 0:
-                    raise ValueError(f"no body named {m.name!r} in the model")
-                gids = np.flatnonzero((model.geom_bodyid == bid) & (model.geom_rgba[:, 3] > 0))
-            else:
-                gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, m.name)
-                if gid < 0:
-                    raise ValueError(f"no geom named {m.name!r} in the model")
-                gids = np.array([gid])
-            hit = (seg[..., 0] == int(mujoco.mjtObj.mjOBJ_GEOM)) & np.isin(seg[..., 1], gids)
-        counts.append(int(hit.sum()))
-    return counts
+    return [int(((seg[..., 0] == t) & np.isin(seg[..., 1], ids)).sum())
+            for t, ids in marker_objects(env.unwrapped.model, markers)]
