@@ -202,7 +202,7 @@ def _cmd_classifier_evaluate(args: argparse.Namespace) -> int:
 
     clf = SuccessClassifier.load(args.path)
     ds = load_dataset(args.demos)
-    clf.check_compatible(ds.task_name, ds.camera)
+    clf.check_compatible(ds.task_name, ds.camera, int(ds.task.get("revision", 1)))
     metrics = evaluate_classifier(clf, ds)
     print(json.dumps(metrics, indent=2, default=str))
     return 0

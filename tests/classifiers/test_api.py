@@ -114,6 +114,11 @@ def test_task_and_camera_mismatch(saved: Path) -> None:
         clf.check_compatible("synthetic", {**CAMERA, "elevation": -30.0})
     with pytest.raises(CheckpointError, match="camera mismatch"):
         clf.check_compatible("synthetic", None)
+    rev = clf.metadata["task_revision"]
+    clf.check_compatible("synthetic", dict(CAMERA), rev)
+    with pytest.raises(CheckpointError, match=f"revision {rev} of task 'synthetic', which is "
+                                              f"now at revision {rev + 1}"):
+        clf.check_compatible("synthetic", dict(CAMERA), rev + 1)
 
 
 def test_save_to_missing_folder(tiny_tcnn: Trained, tmp_path: Path) -> None:

@@ -125,7 +125,8 @@ def load_classifier(spec: RunSpec) -> FrameClassifier | None:
 
     clf = SuccessClassifier.load(spec.classifier)
     task = get_task(spec.task)
-    clf.check_compatible(task.name, None if task.camera is None else task.camera.to_dict())
+    clf.check_compatible(task.name, None if task.camera is None else task.camera.to_dict(),
+                         task.revision)
     if get_reward(spec.reward).head == "progress" and not clf.has_progress:
         raise ConfigError(
             f"reward {spec.reward!r} needs a classifier with a progress head "

@@ -74,6 +74,7 @@ class SuccessClassifier:
         meta = {
             "task": str(task["name"]),
             "camera": task.get("camera"),
+            "task_revision": int(task.get("revision", 1)),
             "image_size": cfg.image_size,
             "arch": arch,
             "arch_config": cfg.to_dict(),
@@ -157,9 +158,11 @@ class SuccessClassifier:
         """Forget the inference copy (call after changing ``model``'s weights)."""
         self._engine = None
 
-    def check_compatible(self, task_name: str, camera: Mapping[str, Any] | None) -> None:
-        """Raise :class:`CheckpointError` unless trained for this task and camera dict."""
-        check_metadata_compatible(self.metadata, task_name, camera)
+    def check_compatible(self, task_name: str, camera: Mapping[str, Any] | None,
+                         revision: int | None = None) -> None:
+        """Raise :class:`CheckpointError` unless trained for this task and camera dict (and,
+        when given, this revision of the task's definition)."""
+        check_metadata_compatible(self.metadata, task_name, camera, revision)
 
     # ------------------------------------------------------------------ inference
     def _check_frames(self, frames: Any) -> np.ndarray:

@@ -139,11 +139,19 @@ def _same(a: Any, b: Any) -> bool:
 
 
 def check_metadata_compatible(meta: Mapping[str, Any], task_name: str,
-                              camera: Mapping[str, Any] | None) -> None:
-    """Raise :class:`CheckpointError` unless ``meta`` was trained for this task and camera."""
+                              camera: Mapping[str, Any] | None,
+                              revision: int | None = None) -> None:
+    """Raise :class:`CheckpointError` unless ``meta`` was trained for this task and camera
+    (and, when ``revision`` is given, this revision of the task; checkpoints written before
+    revisions existed count as revision 1)."""
     if meta["task"] != task_name:
         raise CheckpointError(f"this classifier was trained for task {meta['task']!r}, "
                               f"not {task_name!r}")
+    have = int(meta.get("task_revision", 1))
+    if revision is not None and have != revision:
+        raise CheckpointError(f"this classifier was trained on revision {have} of task "
+                              f"{task_name!r}, which is now at revision {revision}: its "
+                              f"frames looked different; retrain it")
     want = None if camera is None else plain(camera)
     if not _same(meta["camera"], want):
         raise CheckpointError(f"camera mismatch for task {task_name!r}: the classifier was "
