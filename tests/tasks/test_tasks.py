@@ -160,7 +160,7 @@ def test_fetch_goals_are_reachable_and_seeded():
     from visreward.tasks.builtin import FETCH_GOAL_MIN_Z
 
     task = get_task("fetch-reach")
-    assert task.revision == 3 and task.revision_tag == ":rev3"
+    assert task.revision == 4 and task.revision_tag == ":rev4"
     assert get_task("reacher").revision_tag == ""  # unrevised tasks keep their old hashes
     env = task.make_env(render=False)
     raw = gym.make("FetchReach-v4")  # gymnasium-robotics as shipped, for comparison
@@ -183,12 +183,14 @@ def test_fetch_goals_are_reachable_and_seeded():
 
 
 def test_fetch_xray_draws_the_target_through_the_arm():
+    import dataclasses
+
     import mujoco
 
     from visreward.tasks.rendering import XRAY_ATTR, _draw, render_segmentation, xray_pixels
 
-    task = get_task("fetch-reach")
-    assert task.xray
+    assert not get_task("fetch-reach").xray  # available, off by default
+    task = dataclasses.replace(get_task("fetch-reach"), xray=True)
     env = task.make_env()
     sid = mujoco.mj_name2id(env.unwrapped.model, mujoco.mjtObj.mjOBJ_SITE, "target0")
     env.reset(seed=10_000)

@@ -163,7 +163,9 @@ BUILTIN_TASKS: tuple[Task, ...] = (
         goal_markers=(GoalMarker("site", "target0"),),
         measure_name="D_F [m]",
         setup=_fetch_setup,
-        xray=True,  # the arm's links hide the target in ~3% of states from any camera tried
-        revision=3,  # 2: goals below FETCH_GOAL_MIN_Z are drawn again; 3: x-ray target
+        # revisions: 2 goals below FETCH_GOAL_MIN_Z are drawn again; 3 x-ray target (xray=True);
+        # 4 x-ray off again (frames as in 2): in a 2-seed A/B the T-CNN's test accuracy fell
+        # by 0.07 with it (see the README); Task.xray keeps it available
+        revision=4,
     ),
 )
