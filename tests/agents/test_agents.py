@@ -76,6 +76,18 @@ def test_resume_continues_from_checkpoint(tmp_path):
         train_run(tiny_spec("td3", steps=400), out, resume=True)
 
 
+def test_resume_accepts_a_spec_stored_before_a_field_was_added(tmp_path):
+    # a run folder from before RunSpec gained `tag`: its config.json has no "tag" key
+    out = tmp_path / "run"
+    train_run(tiny_spec("sac", steps=200), out)
+    cfg = json.loads((out / "config.json").read_text())
+    del cfg["spec"]["tag"]
+    (out / "config.json").write_text(json.dumps(cfg))
+    (out / "train.json").unlink()  # interrupted: resume from the checkpoint
+    res = train_run(tiny_spec("sac", steps=300), out, resume=True)
+    assert res["resumed_from"] == 200 and res["steps"] == 300
+
+
 def test_task_env_passes_checkers():
     task = get_task("reacher")
     env = TaskEnv(task.make_env(render=False), task, "dense")

@@ -47,8 +47,17 @@ from visreward.tasks import get_task
 
 
 def _same_spec(old: dict[str, Any], new: RunSpec) -> bool:
-    keep = {k: v for k, v in new.to_dict().items() if k != "steps"}
-    return {k: old.get(k) for k in keep} == keep
+    """Whether a stored spec (``config.json``) is ``new`` up to its step budget. Compared by
+    :meth:`RunSpec.identity`, so a spec stored before a field was added (e.g. ``tag``) still
+    matches while ``new`` holds that field's default."""
+    try:
+        stored = RunSpec.from_dict(dict(old)).identity()
+    except TypeError:  # a field this version does not know
+        return False
+    want = new.identity()
+    stored.pop("steps", None)
+    want.pop("steps", None)
+    return stored == want
 
 
 FALSE_SUCCESS_LIMIT = 0.25
