@@ -71,9 +71,9 @@ class Task:
         episode_steps: episode length (100 in the paper).
         setup: optional hook run on the freshly made env (e.g. set a 2D screen size); it
             may return a wrapped env, which ``make_env`` then returns.
-        xray: draw the goal markers through whatever hides them in RGB frames (a half-and-
-            half blend of the marker's colour, one extra render pass; see
-            :func:`visreward.tasks.rendering.enable_xray`).
+        xray: draw the (spherical) goal markers through whatever hides them in RGB frames:
+            a half-and-half blend of the marker's colour over its projected disc, no extra
+            render pass; see :func:`visreward.tasks.rendering.enable_xray`.
         revision: the version of the task's definition; bump it when a change alters what
             the env does (goals, dynamics), so that stored demos, classifiers and runs made
             under the old definition are redone rather than reused.

@@ -110,6 +110,7 @@ def _cached_image_loads() -> Iterator[None]:
 XRAY_ATTR = "_visreward_xray"
 """Attribute of the unwrapped env holding its x-ray markers (set by :func:`enable_xray`)."""
 
+
 def marker_objects(model: Any, markers: Any) -> list[tuple[int, np.ndarray]]:
     """``(mjtObj type, ids)`` of each goal marker (``GoalMarker``) of ``model``."""
     import mujoco
