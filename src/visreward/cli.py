@@ -232,7 +232,12 @@ def _cmd_study_report(args: argparse.Namespace) -> int:
 
     if not (Path(args.dir) / "runs").exists():
         raise VisrewardError(f"{args.dir!r} is not a study folder (no runs/)")
-    gather_results(args.dir)
+    if (Path(args.dir) / "study.json").exists():  # only the current grid's finished runs
+        from visreward.study import current_results
+
+        gather_results(args.dir, current_results(args.dir))
+    else:
+        gather_results(args.dir)
     print(f"wrote {write_report(args.dir)}")
     return 0
 
@@ -361,6 +366,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except VisrewardError as exc:
         print(f"visreward: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into e.g. `head`, which closed early
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # no second error when Python flushes stdout
+        return 1
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -81,6 +82,14 @@ def test_quick_preset_end_to_end_via_cli(tmp_path, tiny_overrides):
     assert mtimes(out) == before
     st = cli("study", "status", str(out))
     assert "4 done" in st.stdout
+    # a result outside the grid (a run stored under an older slug) stays out of the report
+    old = out / "runs" / "pendulum" / "sac" / "visual-dense" / "seed0"
+    old.mkdir(parents=True)
+    shutil.copy(next((out / "runs").glob("pendulum/sac/visual-dense@*/seed0/result.json")), old)
+    rep = cli("study", "report", str(out))
+    assert rep.returncode == 0, rep.stderr[-3000:]
+    assert len((out / "results.csv").read_text().strip().splitlines()) == 5
+    shutil.rmtree(old.parent)
     # a changed evaluation budget makes every stored result stale: all four are redone
     r3 = cli("study", "run", "quick", "--out", str(out), *tiny_overrides,
              "--override", "eval_episodes=3")

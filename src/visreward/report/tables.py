@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -40,11 +41,13 @@ def _arch_of(spec: dict[str, Any]) -> str:
     return stem[len(prefix):] if stem.startswith(prefix) else stem
 
 
-def gather_results(root: str | Path) -> pd.DataFrame:
-    """Every ``runs/**/result.json`` of a study into ``results.csv`` (written atomically)."""
+def gather_results(root: str | Path, paths: Iterable[Path] | None = None) -> pd.DataFrame:
+    """The given ``result.json`` files (default: every ``runs/**/result.json``) into
+    ``results.csv`` (written atomically). A study passes its current grid's results
+    (``visreward.study.current_results``) so that renamed or stale runs stay out."""
     root = Path(root)
     rows = []
-    for p in sorted((root / "runs").glob("**/result.json")):
+    for p in sorted(paths) if paths is not None else sorted((root / "runs").glob("**/result.json")):
         r = json.loads(p.read_text())
         s, ev, tr = r["spec"], r["eval"], r["train"]
         health = tr.get("health") or {}

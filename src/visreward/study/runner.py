@@ -240,7 +240,7 @@ def run_study(
 
     from visreward.report import gather_results, write_report
 
-    gather_results(store.root)
+    gather_results(store.root, current_results(store.root, cfg))
     report = write_report(store.root)
     _log(f"report: {report}")
     if failures:
@@ -251,19 +251,35 @@ def run_study(
     return report
 
 
+def _stored_config(store: Store) -> StudyConfig:
+    meta = store.root / "study.json"
+    if not meta.exists():
+        raise VisrewardError(f"{str(store.root)!r} is not a study folder (no study.json)")
+    from visreward.study.config import parse_config
+
+    stored = dict(json.loads(meta.read_text())["config"])
+    if "reward_classifier" in stored:  # written before reward_classifiers was an axis
+        stored["reward_classifiers"] = [stored.pop("reward_classifier")]
+    return parse_config(stored, str(meta))
+
+
+def current_results(out: str | Path, cfg: StudyConfig | None = None) -> list[Path]:
+    """The ``result.json`` of every run of the study's grid that is done for its current
+    config. Results outside the grid (a run renamed or dropped from the config) and stale
+    ones (done for another config) are left out, so the report never mixes them in."""
+    store = Store(Path(out))
+    cfg = cfg or _stored_config(store)
+    return [
+        store.run_dir(s.slug) / "result.json"
+        for s in run_specs(cfg, store)
+        if store.state(s.slug, store.run_digest(s, cfg.eval_episodes)) == "done"
+    ]
+
+
 def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
     """The runs' states from the files alone."""
     store = Store(Path(out))
-    meta = store.root / "study.json"
-    if cfg is None:
-        if not meta.exists():
-            raise VisrewardError(f"{str(out)!r} is not a study folder (no study.json)")
-        from visreward.study.config import parse_config
-
-        stored = dict(json.loads(meta.read_text())["config"])
-        if "reward_classifier" in stored:  # written before reward_classifiers was an axis
-            stored["reward_classifiers"] = [stored.pop("reward_classifier")]
-        cfg = parse_config(stored, str(meta))
+    cfg = cfg or _stored_config(store)
     counts = {"done": 0, "stale": 0, "started": 0, "failed": 0, "queued": 0}
     lines = []
     for s in run_specs(cfg, store):
