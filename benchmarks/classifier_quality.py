@@ -2,7 +2,10 @@
 
 For each task: 10 training and 10 test expert demonstrations (disjoint seeds), every
 architecture trained on the training demos and scored on the test demos; prints the
-Table 2-style Markdown and the training time per architecture.
+Table 2-style Markdown, the training time per architecture, and where the test errors lie:
+how many of them are within one threshold of the task's success boundary (e.g. Pusher: a
+frame with D_P in (0, 2 cm) counted on the wrong side of 1 cm), where the picture differs from
+a frame across the boundary by a pixel or two.
 
     .venv/bin/python benchmarks/classifier_quality.py [--task T ...] [--arch A ...] \
         [--out studies/classifiers]
@@ -17,7 +20,10 @@ import argparse
 import json
 from pathlib import Path
 
-from visreward.classifiers import table2_markdown
+import numpy as np
+
+from visreward.classifiers import SuccessClassifier, table2_markdown
+from visreward.demos.dataset import load_dataset
 from visreward.study.config import parse_config
 from visreward.study.runner import stage_classifiers, stage_demos
 from visreward.study.store import Store
@@ -32,6 +38,12 @@ def main() -> None:
                    help="random-action episodes added to the training demos (paper: 0)")
     p.add_argument("--noisy", type=int, default=0,
                    help="noisy-expert episodes added to the training demos (paper: 0)")
+    p.add_argument("--no-train", action="store_true",
+                   help="score the checkpoints already in --out (no demo or training stage)")
+    p.add_argument("--checkpoints", default=None,
+                   help="with --no-train: a folder of TASK-ARCH.pt / TASK-ARCH.json files (as "
+                        "`visreward classifier train --out DIR/TASK-ARCH.pt` writes) to score "
+                        "on --out's test demos instead of --out's own classifiers")
     args = p.parse_args()
     tasks = args.task or ["pendulum", "reacher", "pusher", "fetch-reach"]
     archs = args.arch or ["cnn", "tcnn", "fast"]
@@ -41,8 +53,17 @@ def main() -> None:
                         "demos_random": args.random, "demos_noisy": args.noisy})
     store = Store(Path(args.out))
     store.root.mkdir(parents=True, exist_ok=True)
-    stage_demos(cfg, store)
-    table = stage_classifiers(cfg, store)
+    def ckpt(task: str, arch: str) -> Path:
+        if args.checkpoints:
+            return Path(args.checkpoints) / f"{task}-{arch}.pt"
+        return store.classifier(task, arch)
+
+    if args.no_train:
+        table = {t: {a: json.loads(ckpt(t, a).with_suffix(".json").read_text()) for a in archs}
+                 for t in tasks}
+    else:
+        stage_demos(cfg, store)
+        table = stage_classifiers(cfg, store)
     print()
     print(table2_markdown(table))
     print("| task | arch | train s | Brier | ECE | progress MAE |")
@@ -51,7 +72,29 @@ def main() -> None:
         for arch, m in by_arch.items():
             print(f"| {task} | {arch} | {m.get('train_s', float('nan'))} | {m['brier']:.3f} | "
                   f"{m['ece']:.3f} | {m.get('progress_mae', float('nan')):.3f} |")
-    (store.root / "table2.json").write_text(json.dumps(table, indent=2, default=str))
+    print()
+    print("| task | arch | test errors | of them within 1 threshold of the boundary "
+          "| test frames in that band |")
+    print("|---|---|---|---|---|")
+    from visreward.tasks import get_task
+
+    for task in table:
+        thr = get_task(task).threshold
+        ds = load_dataset(store.demos(task, "test"))
+        frames = np.concatenate([e.frames for e in ds.episodes])
+        label = np.concatenate([e.success for e in ds.episodes]).astype(bool)
+        near = np.abs(np.concatenate([e.measures for e in ds.episodes]) - thr) < thr
+        for arch in table[task]:
+            clf = SuccessClassifier.load(ckpt(task, arch))
+            pred = np.concatenate([clf.classify(frames[i:i + 64])
+                                   for i in range(0, len(frames), 64)])
+            wrong = pred != label
+            print(f"| {task} | {arch} | {wrong.sum()} | {(wrong & near).sum()} | {near.sum()} |")
+    if not args.no_train:  # merged with the tasks of earlier runs
+        path = store.root / "table2.json"
+        merged = json.loads(path.read_text()) if path.exists() else {}
+        merged.update(table)
+        path.write_text(json.dumps(merged, indent=2, default=str))
 
 
 if __name__ == "__main__":
