@@ -73,6 +73,20 @@ def test_table_cells_and_wilcoxon_match_scipy(store):
     assert "\\begin{tabular}" in (store / "tables" / "table4.tex").read_text()
 
 
+def test_timing_warning_names_runs_of_equal_cost_at_unequal_speeds(store):
+    report = write_report(store).read_text()
+    assert "Timing warning" not in report  # every synthetic run trains at 10 steps/s
+    p = store / "runs" / "reacher" / "sac" / "sparse" / "seed1" / "result.json"
+    r = json.loads(p.read_text())
+    r["train"]["steps_per_s"] = 4.0  # dense and sparse cost the same: 2.5x apart
+    p.write_text(json.dumps(r))
+    gather_results(store)
+    report = write_report(store).read_text()
+    assert "Timing warning" in report
+    assert "- reacher SAC oracle: 4.0 to 10.0 steps/s over 4 runs" in report
+    assert "pendulum SAC oracle" not in report and "reacher SAC visual" not in report
+
+
 def test_small_n_warning():
     df = pd.DataFrame({"task": ["pendulum"] * 4, "algo": ["sac"] * 4, "seed": [0, 1, 0, 1],
                        "reward": ["dense", "dense", "sparse", "sparse"],

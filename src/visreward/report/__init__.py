@@ -22,6 +22,7 @@ from visreward.report.tables import (
     markdown,
     table4,
     table5,
+    timing_spread,
 )
 
 __all__ = ["gather_results", "write_report"]
@@ -235,6 +236,17 @@ def write_report(root: str | Path) -> Path:
         (root / "tables" / "table4.tex").write_text(latex(h4, r4, "Performance of DRL agents"))
         h5, r5 = table5(df)
         lines += ["## Table 5: training and test times, oracle vs visual", "", markdown(h5, r5)]
+        spread = timing_spread(df)
+        if spread:
+            lines += [
+                "**Timing warning.** Runs of the same cost per step trained at speeds more "
+                "than 1.5x apart, so other jobs shared the machine and these wall times (and "
+                "their ratios) are not a measurement of the reward's cost; "
+                "`benchmarks/throughput.py` measures it side by side:",
+                "",
+                *[f"- {line}" for line in spread],
+                "",
+            ]
         (root / "tables" / "table5.tex").write_text(latex(h5, r5, "Training and test times"))
         lines += _stats_section(df) + _health_section(everything) + _differences(df)
         lines += _downstream_section(everything, primary)

@@ -118,6 +118,21 @@ def table4(df: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
     return head, rows
 
 
+def timing_spread(df: pd.DataFrame, limit: float = 1.5) -> list[str]:
+    """Groups of runs that cost the same per step (one task and algorithm; oracle rewards
+    together, visual rewards together) whose training speeds differ by more than ``limit``x:
+    a sign that other jobs shared the machine, so their wall times say little."""
+    out = []
+    visual = df.reward.str.startswith("visual")
+    for (task, algo, vis), g in df.groupby(["task", "algo", visual], sort=False):
+        sps = g.steps_per_s.dropna()
+        if len(sps) > 1 and sps.min() > 0 and sps.max() / sps.min() > limit:
+            kind = "visual" if vis else "oracle"
+            out.append(f"{task} {str(algo).upper()} {kind}: {sps.min():.1f} to "
+                       f"{sps.max():.1f} steps/s over {len(sps)} runs")
+    return out
+
+
 def table5(df: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
     """Training wall time and test ms per step, oracle vs visual, and visual / oracle."""
     head = [
