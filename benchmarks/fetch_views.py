@@ -1,7 +1,8 @@
 """Can any single camera keep Fetch's target visible? (issue: tasks and cameras, point 3)
 
 Random states as ``tasks_bench.py`` makes them (reset, then 0-99 random actions), on two
-disjoint state sets: the benchmark's own (reset seeds 10_000 + i) and a fresh one (50_000 + i).
+disjoint state sets: ``tasks_bench.py``'s own (reset seed 10_000 + i, action seed i, step
+counts from ``default_rng(0)``) and a fresh one (50_000 + i, 50_000 + i, ``default_rng(1)``).
 Every state is simulated once and copied into one env per camera (qpos, qvel, mocap, goal),
 so all cameras see the same states. Prints, per state set, the best cameras' direct
 visibility (MuJoCo segmentation: the target is the nearest surface on at least one pixel),
@@ -37,13 +38,14 @@ def cameras() -> list[CameraSpec]:
     return cams
 
 
-def random_states(n: int, seed0: int) -> list[tuple[np.ndarray, ...]]:
+def random_states(n: int, reset0: int, action0: int, rng_seed: int
+                  ) -> list[tuple[np.ndarray, ...]]:
     env = get_task(TASK).make_env(render=False)
-    rng = np.random.default_rng(seed0)
+    rng = np.random.default_rng(rng_seed)
     out = []
     for i in range(n):
-        env.reset(seed=seed0 + i)
-        env.action_space.seed(seed0 + i)
+        env.reset(seed=reset0 + i)
+        env.action_space.seed(action0 + i)
         for _ in range(int(rng.integers(0, 100))):
             env.step(env.action_space.sample())
         d: Any = env.unwrapped.data
@@ -74,15 +76,16 @@ def main() -> None:
     envs = [dataclasses.replace(task, camera=c).make_env() for c in cams]
     for e in envs:
         e.reset(seed=0)
-    for label, seed0 in (("benchmark states", 10_000), ("fresh states", 50_000)):
-        states = random_states(args.states, seed0)
+    for label, seeds in (("tasks_bench.py's states", (10_000, 0, 0)),
+                         ("fresh states", (50_000, 50_000, 1))):
+        states = random_states(args.states, *seeds)
         vis = np.zeros((len(states), len(cams)), bool)
         for i, st in enumerate(states):
             for k, env in enumerate(envs):
                 put_state(env, st)
                 vis[i, k] = min(marker_pixels(env, task.goal_markers)) > 0
         pct = 100 * vis.mean(0)
-        print(f"\n{label} (reset seeds {seed0}+i, {len(states)} states, {len(cams)} cameras)")
+        print(f"\n{label} (reset seeds {seeds[0]}+i, {len(states)} states, {len(cams)} cameras)")
         print(f"  {cams[0].name}: {pct[0]:.1f}% visible")
         for k in np.argsort(-pct[1:])[: args.top] + 1:
             print(f"  {cams[k].name}: {pct[k]:.1f}%")
