@@ -1,21 +1,26 @@
 # The paper's grid shape (4 tasks x 4 algorithms x 4 rewards) with 2 seeds at budgets that
-# fit <= 8 hours on a 2-core machine with 2 workers. Cost model measured here (1 torch
-# thread per worker): SAC/TD3/DDPG ~85 steps/s (visual ~75), PPO ~800 steps/s, so a task
-# with S steps costs ~0.29 S worker-seconds over its 32 runs; 2 workers x 8 h = 57,600
-# worker-seconds allow ~180k steps summed over the four tasks. The first 8 Pendulum runs
-# took ~4.5 min each on a worker (20k steps plus evaluation), which put the original
-# 50k/60k/50k MuJoCo budgets at ~8.3 h; they were cut to 40k/45k/40k (~6.7 h estimated). Pendulum: SAC's learning
-# curve reaches 100% oracle success from 5k dense steps, so 20k leave room for the harder
-# rewards; the rest goes to the MuJoCo tasks, which stay short of the paper's 10M (expect
-# low success at the 1 cm threshold). 5 random-action and 10 noisy-expert episodes join the
-# expert demos (see the README: classifiers trained on expert demos alone are fooled or
-# degenerate).
+# fit <= 8 hours on a 2-core machine with 2 workers. Cost model, measured on this study's own
+# finished runs (1 torch thread per worker, 2 workers busy): DDPG ~90 steps/s on Pendulum,
+# ~65 on Reacher; TD3 and SAC ~60 (twin critics), visual runs ~50 (classifier and render per
+# step); PPO ~600-2000 steps/s; plus ~1 min of evaluation (100 test episodes) per run. A
+# 40k-step MuJoCo task then costs about 2.5 h of the two workers (24 off-policy runs), so
+# 20k + 40k + 45k + 40k (the first cut) came to about 9.5 h. Pendulum (20k) and Reacher
+# (40k) had finished runs and keep their budgets; Pusher and Fetch, not yet started, were cut
+# to 25k and 30k (~7.9 h in all, classifier stage ~0.3 h included). Why these: SAC's
+# Pendulum curve reaches 100% oracle success from 5k dense steps, so 20k leave room for the
+# harder rewards; Reacher at 40k shows the MuJoCo tasks starting to learn (TD3 dense 15-27%
+# success); Pusher gets the smallest budget because at its 1 cm threshold even the scripted
+# expert succeeds in only 47% of episodes (issue 2), so no agent here will; Fetch, which an
+# agent can learn in few steps (the expert is on the goal after ~4 steps), gets more. All stay
+# far short of the paper's 10M, so expect low MuJoCo success. 5 random-action and 10
+# noisy-expert episodes join the expert demos (see the README: classifiers trained on expert
+# demos alone are fooled or degenerate).
 name: reduced
 tasks: [pendulum, reacher, pusher, fetch-reach]
 algorithms: [ddpg, td3, sac, ppo]
 rewards: [dense, sparse, visual-dense, visual-sparse]
 seeds: [0, 1]
-steps: {pendulum: 20000, reacher: 40000, pusher: 45000, fetch-reach: 40000}
+steps: {pendulum: 20000, reacher: 40000, pusher: 25000, fetch-reach: 30000}
 eval_episodes: 100
 curve_every: 5000
 curve_episodes: 5
