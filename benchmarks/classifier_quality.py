@@ -81,14 +81,10 @@ def main() -> None:
     for task in table:
         thr = get_task(task).threshold
         ds = load_dataset(store.demos(task, "test"))
-        frames = np.concatenate([e.frames for e in ds.episodes])
-        label = np.concatenate([e.success for e in ds.episodes]).astype(bool)
+        fs = ds.frame_set()
         near = np.abs(np.concatenate([e.measures for e in ds.episodes]) - thr) < thr
         for arch in table[task]:
-            clf = SuccessClassifier.load(ckpt(task, arch))
-            pred = np.concatenate([clf.classify(frames[i:i + 64])
-                                   for i in range(0, len(frames), 64)])
-            wrong = pred != label
+            wrong = SuccessClassifier.load(ckpt(task, arch)).classify(fs.frames) != fs.success
             print(f"| {task} | {arch} | {wrong.sum()} | {(wrong & near).sum()} | {near.sum()} |")
     if not args.no_train:  # merged with the tasks of earlier runs
         path = store.root / "table2.json"

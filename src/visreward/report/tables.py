@@ -47,7 +47,9 @@ def gather_results(root: str | Path, paths: Iterable[Path] | None = None) -> pd.
     (``visreward.study.current_results``) so that renamed or stale runs stay out."""
     root = Path(root)
     rows = []
-    for p in sorted(paths) if paths is not None else sorted((root / "runs").glob("**/result.json")):
+    if paths is None:
+        paths = (root / "runs").glob("**/result.json")
+    for p in sorted(paths):
         r = json.loads(p.read_text())
         s, ev, tr = r["spec"], r["eval"], r["train"]
         health = tr.get("health") or {}

@@ -263,17 +263,19 @@ def _stored_config(store: Store) -> StudyConfig:
     return parse_config(stored, str(meta))
 
 
+def _run_states(store: Store, cfg: StudyConfig) -> list[tuple[str, str]]:
+    """``(slug, state)`` of every run of the study's grid (see :meth:`Store.state`)."""
+    return [(s.slug, store.state(s.slug, store.run_digest(s, cfg.eval_episodes)))
+            for s in run_specs(cfg, store)]
+
+
 def current_results(out: str | Path, cfg: StudyConfig | None = None) -> list[Path]:
     """The ``result.json`` of every run of the study's grid that is done for its current
     config. Results outside the grid (a run renamed or dropped from the config) and stale
     ones (done for another config) are left out, so the report never mixes them in."""
     store = Store(Path(out))
-    cfg = cfg or _stored_config(store)
-    return [
-        store.run_dir(s.slug) / "result.json"
-        for s in run_specs(cfg, store)
-        if store.state(s.slug, store.run_digest(s, cfg.eval_episodes)) == "done"
-    ]
+    states = _run_states(store, cfg or _stored_config(store))
+    return [store.run_dir(slug) / "result.json" for slug, st in states if st == "done"]
 
 
 def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
@@ -282,11 +284,10 @@ def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
     cfg = cfg or _stored_config(store)
     counts = {"done": 0, "stale": 0, "started": 0, "failed": 0, "queued": 0}
     lines = []
-    for s in run_specs(cfg, store):
-        st = store.state(s.slug, store.run_digest(s, cfg.eval_episodes))
+    for slug, st in _run_states(store, cfg):
         counts[st] += 1
         if st in ("started", "failed", "stale"):
-            lines.append(f"  {st:8s} {s.slug}")
+            lines.append(f"  {st:8s} {slug}")
     head = (
         f"{cfg.name}: {counts['done']} done, {counts['stale']} stale, "
         f"{counts['started']} started (running or "
