@@ -73,6 +73,22 @@ def test_table_cells_and_wilcoxon_match_scipy(store):
     assert "\\begin{tabular}" in (store / "tables" / "table4.tex").read_text()
 
 
+def test_tables_list_rows_in_the_papers_order(store):
+    """results.csv is gathered in path order (PPO before SAC and TD3); Tables 4 and 5 list
+    tasks and algorithms as the paper does, or in the study config's order when it has one."""
+    lines = write_report(store).read_text().splitlines()
+    start = lines.index("## Table 4: success rate and mean episode length (mean ± std over seeds)")
+    rows = [tuple(c.strip() for c in line.split("|")[1:3]) for line in lines[start + 4:]
+            if line.startswith("| pendulum |") or line.startswith("| reacher |")][:8]
+    assert rows == [(t, a.upper()) for t in TASKS for a in ALGOS]
+    config = {"tasks": ["reacher", "pendulum"], "algorithms": ["sac", "ddpg", "td3", "ppo"]}
+    (store / "study.json").write_text(json.dumps({"config": config}))
+    lines = write_report(store).read_text().splitlines()
+    start = lines.index("## Table 4: success rate and mean episode length (mean ± std over seeds)")
+    first = [line.split("|")[1:3] for line in lines[start + 4:start + 6]]
+    assert [[c.strip() for c in r] for r in first] == [["reacher", "SAC"], ["reacher", "DDPG"]]
+
+
 def test_timing_warning_names_runs_of_equal_cost_at_unequal_speeds(store):
     report = write_report(store).read_text()
     assert "Timing warning" not in report  # every synthetic run trains at 10 steps/s

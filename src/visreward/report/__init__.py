@@ -20,6 +20,7 @@ from visreward.report.tables import (
     gather_results,
     latex,
     markdown,
+    study_order,
     table4,
     table5,
     timing_spread,
@@ -61,15 +62,16 @@ def _stats_section(df: pd.DataFrame) -> list[str]:
         lines.append(f"rliable estimates unavailable: {exc}")
     if est:
         lines += [
-            "IQM of success rate per reward (rliable, stratified bootstrap 95% CI):",
+            "IQM of success rate per reward (rliable, stratified bootstrap 95% CI over runs "
+            "within each task; a run is one algorithm and seed with a result on every task):",
             "",
-            "| reward | IQM | 95% CI | runs |",
+            "| reward | IQM | 95% CI | runs x tasks |",
             "|---|---|---|---|",
         ]
         for k, v in est["iqm"].items():
             lines.append(
                 f"| {k} | {v['point']:.3f} | [{v['ci_low']:.3f}, {v['ci_high']:.3f}] | "
-                f"{v['runs']} |"
+                f"{v['runs']} x {v['tasks']} |"
             )
         if est["probability_of_improvement"]:
             lines += ["", "| probability of improvement | point | 95% CI |", "|---|---|---|"]
@@ -216,6 +218,7 @@ def write_report(root: str | Path) -> Path:
     if "reward_arch" not in df:
         df["reward_arch"] = ""
     df["reward_arch"] = df.reward_arch.fillna("").astype(str)
+    df = study_order(df, meta.get("config", {}))
     primary = primary_arch(df, meta.get("config", {}))
     everything = df
     visual = df.reward.str.startswith("visual")

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+# The order of the paper's tables: rows by task, then algorithm.
+PAPER_TASK_ORDER = ("pendulum", "reacher", "pusher", "fetch-reach")
+PAPER_ALGO_ORDER = ("ddpg", "td3", "sac", "ppo")
+
 # Table 4 (as typeset): success rate % and mean episode length, per task / algorithm /
 # reward: (success %, length).
 PAPER_TABLE4: dict[str, dict[str, dict[str, tuple[float, float]]]] = {

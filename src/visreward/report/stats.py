@@ -91,6 +91,7 @@ def rliable_estimates(df: pd.DataFrame, reps: int = 2000, seed: int = 0) -> dict
                 "ci_low": float(ci[k][0][0]),
                 "ci_high": float(ci[k][1][0]),
                 "runs": int(scores[k].shape[0]),
+                "tasks": int(scores[k].shape[1]),
             }
             for k in point
         }

@@ -10,7 +10,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from visreward.report.paper import PAPER_TABLE4, PAPER_TABLE5_TEST_MS
+from visreward.report.paper import (
+    PAPER_ALGO_ORDER,
+    PAPER_TABLE4,
+    PAPER_TABLE5_TEST_MS,
+    PAPER_TASK_ORDER,
+)
 
 RESULT_COLUMNS = (
     "task",
@@ -76,6 +81,29 @@ def gather_results(root: str | Path, paths: Iterable[Path] | None = None) -> pd.
     df.to_csv(tmp, index=False)
     tmp.replace(root / "results.csv")
     return df
+
+
+def study_order(df: pd.DataFrame, config: dict[str, Any] | None = None) -> pd.DataFrame:
+    """Rows sorted as the paper's tables list them: tasks, then algorithms, in the study
+    config's order (the paper's when the config names none), then reward and seed. Names
+    outside the config follow in alphabetical order."""
+    config = config or {}
+
+    def rank(column: str, preferred: Iterable[str]) -> pd.Series:
+        order = list(dict.fromkeys(preferred))
+        order += sorted(set(df[column].astype(str)) - set(order))
+        return df[column].astype(str).map({name: i for i, name in enumerate(order)})
+
+    keys = pd.DataFrame(
+        {
+            "task": rank("task", config.get("tasks") or PAPER_TASK_ORDER),
+            "algo": rank("algo", config.get("algorithms") or PAPER_ALGO_ORDER),
+            "reward": df.reward.astype(str),
+            "seed": df.seed,
+        },
+        index=df.index,
+    )
+    return df.loc[keys.sort_values(["task", "algo", "reward", "seed"], kind="stable").index]
 
 
 def _ms(values: pd.Series, pct: bool = False) -> str:
