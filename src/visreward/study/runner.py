@@ -18,6 +18,7 @@ from visreward.provenance import provenance
 from visreward.rewards import get_reward
 from visreward.study.backends import make_backend, threads_per_worker
 from visreward.study.config import StudyConfig
+from visreward.study.eta import CostModel, format_left, time_left
 from visreward.study.store import Store
 from visreward.study.units import execute_run
 
@@ -129,26 +130,57 @@ def stage_classifiers(cfg: StudyConfig, store: Store) -> dict[str, dict[str, Any
 
 
 class Progress:
-    """The live display: runs done / running / failed / queued and the time left."""
+    """The live display: runs done / running / failed / queued and the time left, costed by
+    the speed of the finished runs (:mod:`visreward.study.eta`)."""
 
-    def __init__(self, total: int, done: int, workers: int) -> None:
-        self.total, self.done, self.failed, self.running = total, done, 0, 0
+    def __init__(
+        self,
+        total: int,
+        done: int,
+        workers: int,
+        model: CostModel | None = None,
+        todo: list[RunSpec] | None = None,
+    ) -> None:
+        self.total, self.done, self.failed = total, done, 0
         self.workers = workers
-        self.t0 = time.perf_counter()
-        self.finished_here = 0
+        self.model = model
+        self.queued: dict[str, RunSpec] = {s.slug: s for s in todo or []}
+        self.started: dict[str, tuple[RunSpec, float]] = {}
+
+    @property
+    def running(self) -> int:
+        return len(self.started)
+
+    def start(self, spec: RunSpec) -> None:
+        self.queued.pop(spec.slug, None)
+        self.started[spec.slug] = (spec, time.perf_counter())
+
+    def finish(self, spec: RunSpec, result: dict[str, Any] | None) -> None:
+        self.queued.pop(spec.slug, None)
+        self.started.pop(spec.slug, None)
+        if result is None:
+            self.failed += 1
+            return
+        self.done += 1
+        if self.model is not None:
+            self.model.add(result)
 
     def line(self) -> str:
         # a process pool hands a worker its next item early: at most `workers` really run
         running = min(self.running, self.workers)
         queued = self.total - self.done - self.failed - running
-        eta = "?"
-        if self.finished_here:
-            per = (time.perf_counter() - self.t0) / self.finished_here
-            left = (queued + running) * per
-            eta = f"{left / 60:.1f} min"
+        left = None
+        if self.model is not None:
+            now = time.perf_counter()
+            left = time_left(
+                self.model,
+                self.queued.values(),
+                [(spec, now - t) for spec, t in self.started.values()],
+                self.workers,
+            )
         return (
             f"runs: {self.done} done, {running} running, {self.failed} failed, "
-            f"{queued} queued; about {eta} left"
+            f"{queued} queued; about {format_left(left)} left"
         )
 
 
@@ -193,7 +225,8 @@ def run_study(
             import shutil
 
             shutil.rmtree(store.run_dir(s.slug))
-    prog = Progress(len(specs), len(specs) - len(todo), workers)
+    model = CostModel(cfg.eval_episodes, _results(store, specs, states))
+    prog = Progress(len(specs), len(specs) - len(todo), workers, model, todo)
     if todo:
         _log(
             f"agents: {len(todo)} to run ({prog.done} already done) on {backend} "
@@ -213,22 +246,20 @@ def run_study(
     failures: list[str] = []
 
     def on_event(kind: str, item: dict[str, Any], payload: Any) -> None:
-        slug = RunSpec.from_dict(item["spec"]).slug
+        spec = RunSpec.from_dict(item["spec"])
+        slug = spec.slug
         if kind == "running":
-            prog.running += 1
+            prog.start(spec)
             _log(f"start {slug} | {prog.line()}")
             return
-        prog.running -= 1
-        prog.finished_here += 1
+        prog.finish(spec, payload if kind == "done" else None)
         if kind == "done":
-            prog.done += 1
             ev = payload["eval"]
             _log(
                 f"done  {slug}: success {ev['success_rate']:.0%}, length "
                 f"{ev['mean_episode_length']:.1f} | {prog.line()}"
             )
         else:
-            prog.failed += 1
             failures.append(slug)
             if not (store.run_dir(slug) / "failed.json").exists():
                 store.record_failure(slug, payload)
@@ -263,10 +294,19 @@ def _stored_config(store: Store) -> StudyConfig:
     return parse_config(stored, str(meta))
 
 
-def _run_states(store: Store, cfg: StudyConfig) -> list[tuple[str, str]]:
-    """``(slug, state)`` of every run of the study's grid (see :meth:`Store.state`)."""
-    return [(s.slug, store.state(s.slug, store.run_digest(s, cfg.eval_episodes)))
+def _run_states(store: Store, cfg: StudyConfig) -> list[tuple[RunSpec, str]]:
+    """``(spec, state)`` of every run of the study's grid (see :meth:`Store.state`)."""
+    return [(s, store.state(s.slug, store.run_digest(s, cfg.eval_episodes)))
             for s in run_specs(cfg, store)]
+
+
+def _results(store: Store, specs: list[RunSpec], states: dict[str, str]) -> list[dict[str, Any]]:
+    """The stored results of the grid's finished runs."""
+    return [
+        json.loads((store.run_dir(s.slug) / "result.json").read_text())
+        for s in specs
+        if states[s.slug] == "done"
+    ]
 
 
 def current_results(out: str | Path, cfg: StudyConfig | None = None) -> list[Path]:
@@ -275,23 +315,33 @@ def current_results(out: str | Path, cfg: StudyConfig | None = None) -> list[Pat
     ones (done for another config) are left out, so the report never mixes them in."""
     store = Store(Path(out))
     states = _run_states(store, cfg or _stored_config(store))
-    return [store.run_dir(slug) / "result.json" for slug, st in states if st == "done"]
+    return [store.run_dir(s.slug) / "result.json" for s, st in states if st == "done"]
 
 
 def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
-    """The runs' states from the files alone."""
+    """The runs' states from the files alone, and the time left on the study's workers
+    (costed by the speed of its finished runs; a started run counts in full)."""
     store = Store(Path(out))
     cfg = cfg or _stored_config(store)
     counts = {"done": 0, "stale": 0, "started": 0, "failed": 0, "queued": 0}
     lines = []
-    for slug, st in _run_states(store, cfg):
+    pairs = _run_states(store, cfg)
+    for spec, st in pairs:
         counts[st] += 1
         if st in ("started", "failed", "stale"):
-            lines.append(f"  {st:8s} {slug}")
+            lines.append(f"  {st:8s} {spec.slug}")
     head = (
         f"{cfg.name}: {counts['done']} done, {counts['stale']} stale, "
         f"{counts['started']} started (running or "
         f"interrupted), {counts['failed']} failed, {counts['queued']} queued "
         f"of {sum(counts.values())} runs"
     )
+    left = [spec for spec, st in pairs if st != "done"]
+    if left:
+        meta = store.root / "study.json"
+        workers = int(json.loads(meta.read_text()).get("workers") or cfg.workers)
+        specs, states = [p[0] for p in pairs], {p[0].slug: p[1] for p in pairs}
+        model = CostModel(cfg.eval_episodes, _results(store, specs, states))
+        eta = format_left(time_left(model, left, workers=workers))
+        head += f"; about {eta} left on {workers} worker(s)"
     return "\n".join([head, *lines])

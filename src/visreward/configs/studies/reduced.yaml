@@ -6,12 +6,18 @@
 # 40k-step MuJoCo task then costs about 2.5 h of the two workers (24 off-policy runs), so
 # 20k + 40k + 45k + 40k (the first cut) came to about 9.5 h. Pendulum (20k) and Reacher
 # (40k) had finished runs and keep their budgets; Pusher and Fetch, not yet started, were cut
-# to 25k and 30k (~7.9 h in all, classifier stage ~0.3 h included). Why these: SAC's
+# to 25k and 30k (~7.9 h in all, classifier stage ~0.3 h included). Fetch was then cut to
+# 20k, again before any Fetch run started: `study status`'s cost model (median steps/s of
+# the 76 finished runs) put the 52 runs left at ~2.9 h, more than the working session had
+# left. At 20k the grid costs ~7 h of an idle machine (the finished runs at their class's
+# median speed: 4 Pendulum runs trained 5-10x slower beside CI and count ~1.5 h more in
+# their stored wall times). Why these: SAC's
 # Pendulum curve reaches 100% oracle success from 5k dense steps, so 20k leave room for the
 # harder rewards; Reacher at 40k shows the MuJoCo tasks starting to learn (TD3 dense 15-27%
 # success); Pusher gets the smallest budget because at its 1 cm threshold even the scripted
 # expert succeeds in only 47% of episodes (issue 2), so no agent here will; Fetch, which an
-# agent can learn in few steps (the expert is on the goal after ~4 steps), gets more. All stay
+# agent can learn in few steps (the expert is on the goal after ~4 steps), gets as many as
+# Pendulum, whose off-policy agents learned it within 5-10k steps. All stay
 # far short of the paper's 10M, so expect low MuJoCo success. 5 random-action and 10
 # noisy-expert episodes join the expert demos (see the README: classifiers trained on expert
 # demos alone are fooled or degenerate).
@@ -20,7 +26,7 @@ tasks: [pendulum, reacher, pusher, fetch-reach]
 algorithms: [ddpg, td3, sac, ppo]
 rewards: [dense, sparse, visual-dense, visual-sparse]
 seeds: [0, 1]
-steps: {pendulum: 20000, reacher: 40000, pusher: 25000, fetch-reach: 30000}
+steps: {pendulum: 20000, reacher: 40000, pusher: 25000, fetch-reach: 20000}
 eval_episodes: 100
 curve_every: 5000
 curve_episodes: 5
