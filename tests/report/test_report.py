@@ -146,3 +146,26 @@ def test_cnn_vs_tcnn_downstream_section(store):
     v = [100 * cnn_success("pendulum", a, "visual-sparse", s) for a in ALGOS for s in SEEDS]
     assert "| pendulum | visual-sparse | " in section
     assert f"{np.mean(v):.1f} ± {np.std(v):.1f}" in section
+
+
+def test_curves_are_those_of_the_reports_runs(store):
+    """Table 3 reads each reported run's curve by its slug: a visual run stored under its
+    classifier-tagged slug is drawn, a curve left by a run outside the results is not."""
+    from visreward.report.curves import load_curves
+
+    src = store / "runs" / "pendulum" / "sac" / "visual-dense"
+    dst = src.with_name("visual-dense@tcnn")
+    src.rename(dst)
+    for s in SEEDS:
+        res = dst / f"seed{s}" / "result.json"
+        res.write_text(json.dumps({**json.loads(res.read_text()),
+                                   "slug": f"pendulum/sac/visual-dense@tcnn/seed{s}"}))
+    stray = store / "runs" / "pendulum" / "sac" / "visual-dense@cnn" / "seed0"
+    stray.mkdir(parents=True)
+    pd.DataFrame({"step": [500], "success_rate": [0.123]}).to_csv(stray / "curve.csv")
+    curves = load_curves(store, gather_results(store))
+    sac = curves[(curves.task == "pendulum") & (curves.algo == "sac")
+                 & (curves.reward == "visual-dense")]
+    assert len(sac) == 2 * len(SEEDS)
+    assert 0.123 not in set(sac.success_rate)
+    assert set(curves.reward) == set(REWARDS)

@@ -207,22 +207,32 @@ def write_report(root: str | Path) -> Path:
             "",
             table2_markdown(clf),
         ]
-    curves = plot_curves(root, root / "curves.png")
+    if "reward_arch" not in df:
+        df["reward_arch"] = ""
+    df["reward_arch"] = df.reward_arch.fillna("").astype(str)
+    if "slug" not in df:  # a results.csv written before it had the column
+        df["slug"] = [
+            f"{r.task}/{r.algo}/{r.reward}{'@' + r.reward_arch if r.reward_arch else ''}"
+            f"/seed{r.seed}"
+            for r in df.itertuples(index=False)
+        ]
+    df = study_order(df, meta.get("config", {}))
+    primary = primary_arch(df, meta.get("config", {}))
+    everything = df
+    visual = df.reward.str.startswith("visual")
+    df = df[~visual | (df.reward_arch == primary) | (df.reward_arch == "")]
+    curves = plot_curves(root, root / "curves.png", df)
     if curves is not None:
         lines += [
             "## Table 3: learning curves (oracle success rate)",
             "",
             "![learning curves](curves.png)",
             "",
+            "Mean over seeds, band from the lowest to the highest seed; visual runs rewarded "
+            f"by `{primary}`." if visual.any() else "Mean over seeds, band from the lowest to "
+            "the highest seed.",
+            "",
         ]
-    if "reward_arch" not in df:
-        df["reward_arch"] = ""
-    df["reward_arch"] = df.reward_arch.fillna("").astype(str)
-    df = study_order(df, meta.get("config", {}))
-    primary = primary_arch(df, meta.get("config", {}))
-    everything = df
-    visual = df.reward.str.startswith("visual")
-    df = df[~visual | (df.reward_arch == primary) | (df.reward_arch == "")]
     if len(df):
         if visual.any():
             lines += [

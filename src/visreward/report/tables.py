@@ -18,6 +18,7 @@ from visreward.report.paper import (
 )
 
 RESULT_COLUMNS = (
+    "slug",
     "task",
     "algo",
     "reward",
@@ -60,6 +61,7 @@ def gather_results(root: str | Path, paths: Iterable[Path] | None = None) -> pd.
         health = tr.get("health") or {}
         rows.append(
             {
+                "slug": r.get("slug") or p.parent.relative_to(root / "runs").as_posix(),
                 "task": s["task"],
                 "algo": s["algo"],
                 "reward": s["reward"],
