@@ -173,3 +173,38 @@ def test_added_runspec_fields_keep_stored_digests(tmp_path):
     assert Store(tmp_path).run_digest(spec, 5) == hashlib.sha256(key.encode()).hexdigest()[:16]
     assert Store(tmp_path).run_digest(replace(spec, tag="x"), 5) != Store(tmp_path).run_digest(
         spec, 5)
+
+
+def test_a_moved_study_keeps_its_finished_visual_runs(tmp_path):
+    """The run digest names the classifier by file name and config hash, not by path: a
+    study folder that moves, or is named from another directory, redoes no visual run.
+    Results stored when the digest hashed the path as given still count as done, and a
+    result whose spec no longer matches is still stale."""
+    from dataclasses import replace
+
+    from visreward.agents import RunSpec
+    from visreward.study.store import Store
+
+    def visual_run(root):
+        clf = root / "classifiers" / "pendulum-tcnn.pt"
+        return RunSpec(task="pendulum", algo="sac", reward="visual-dense", seed=0, steps=10,
+                       classifier=str(clf), tag="tcnn")
+
+    old, new = tmp_path / "old", tmp_path / "moved"
+    (old / "classifiers").mkdir(parents=True)
+    (old / "classifiers" / "pendulum-tcnn.pt").write_bytes(b"weights")
+    Store.stamp(old / "classifiers" / "pendulum-tcnn.pt", "clf-config-hash")
+    for seed, legacy in ((0, True), (1, False)):
+        spec = replace(visual_run(old), seed=seed)
+        digest = Store(old).run_digest(spec, 5, classifier_as=spec.classifier if legacy else None)
+        d = Store(old).run_dir(spec.slug)
+        d.mkdir(parents=True)
+        (d / "result.json").write_text(json.dumps({"spec": spec.to_dict(), "digest": digest}))
+        assert Store(old).run_state(spec, 5)[0] == "done"
+    old.rename(new)
+    for seed in (0, 1):
+        spec = replace(visual_run(new), seed=seed)
+        assert Store(new).run_state(spec, 5)[0] == "done"
+        assert Store(new).run_state(replace(spec, steps=20), 5)[0] == "stale"
+    Store.stamp(new / "classifiers" / "pendulum-tcnn.pt", "retrained")
+    assert Store(new).run_state(visual_run(new), 5)[0] == "stale"

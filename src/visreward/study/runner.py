@@ -216,8 +216,9 @@ def run_study(
     stage_classifiers(cfg, store)
 
     specs = run_specs(cfg, store)
-    digests = {s.slug: store.run_digest(s, cfg.eval_episodes) for s in specs}
-    states = {s.slug: store.state(s.slug, digests[s.slug]) for s in specs}
+    checked = {s.slug: store.run_state(s, cfg.eval_episodes) for s in specs}
+    states = {slug: st for slug, (st, _) in checked.items()}
+    digests = {slug: digest for slug, (_, digest) in checked.items()}
     todo = [s for s in specs if states[s.slug] != "done"]
     for s in todo:
         if states[s.slug] == "stale":  # made for another config or classifier: start afresh
@@ -296,8 +297,7 @@ def _stored_config(store: Store) -> StudyConfig:
 
 def _run_states(store: Store, cfg: StudyConfig) -> list[tuple[RunSpec, str]]:
     """``(spec, state)`` of every run of the study's grid (see :meth:`Store.state`)."""
-    return [(s, store.state(s.slug, store.run_digest(s, cfg.eval_episodes)))
-            for s in run_specs(cfg, store)]
+    return [(s, store.run_state(s, cfg.eval_episodes)[0]) for s in run_specs(cfg, store)]
 
 
 def _results(store: Store, specs: list[RunSpec], states: dict[str, str]) -> list[dict[str, Any]]:

@@ -59,20 +59,47 @@ class Store:
         tmp.replace(h)
 
     # -- runs ---------------------------------------------------------------------------
-    def run_digest(self, spec: Any, eval_episodes: int) -> str:
+    def run_digest(
+        self, spec: Any, eval_episodes: int, *, classifier_as: str | None = None
+    ) -> str:
         """Hash of what a run's result depends on: its spec, the evaluation episodes and, for
-        visual runs, the config hash of the classifier that rewards it."""
+        visual runs, the config hash of the classifier that rewards it. The classifier
+        enters by its file name, not its path, so a study folder keeps its finished runs
+        when it moves or is named by another path (absolute, or from another directory).
+        ``classifier_as``: the path string to hash instead (results stored before this rule
+        hashed the path as given, see :meth:`run_state`)."""
         import hashlib
 
         from visreward.tasks import get_task
 
         clf = self.digest_of(Path(spec.classifier)) if spec.classifier else ""
-        parts = [spec.identity(), eval_episodes, clf]
+        ident = spec.identity()
+        if spec.classifier:
+            ident["classifier"] = (
+                classifier_as if classifier_as is not None else Path(spec.classifier).name
+            )
+        parts = [ident, eval_episodes, clf]
         rev = get_task(spec.task).revision_tag
         if rev:  # appended only for revised tasks: older hashes stay valid
             parts.append(rev)
         key = json.dumps(parts, sort_keys=True, default=str)
         return hashlib.sha256(key.encode()).hexdigest()[:16]
+
+    def run_state(self, spec: Any, eval_episodes: int) -> tuple[str, str]:
+        """``(state, digest)`` of ``spec``'s run (see :meth:`state`). A visual result stored
+        with the old digest, which hashed the classifier's path as then given, counts as
+        done when that digest checks out against its own stored path and everything else
+        (the spec, the episodes, the classifier's config hash) matches."""
+        digest = self.run_digest(spec, eval_episodes)
+        st = self.state(spec.slug, digest)
+        if st == "stale" and spec.classifier:
+            stored = json.loads((self.run_dir(spec.slug) / "result.json").read_text())
+            path = str((stored.get("spec") or {}).get("classifier") or "")
+            if Path(path).name == Path(spec.classifier).name and stored.get(
+                "digest"
+            ) == self.run_digest(spec, eval_episodes, classifier_as=path):
+                st = "done"
+        return st, digest
 
     def state(self, slug: str, digest: str | None = None) -> str:
         """'done', 'stale' (done, but for another config), 'failed', 'started' (files but no
