@@ -35,7 +35,6 @@ class CostModel:
         self.eval_episodes = eval_episodes
         self._speed: dict[Key, list[float]] = defaultdict(list)
         self._test_ms: dict[Key, list[float]] = defaultdict(list)
-        self.n = 0
         for r in results:
             self.add(r)
 
@@ -50,7 +49,6 @@ class CostModel:
             self._speed[key].append(float(sps))
             if test_ms is not None:
                 self._test_ms[key].append(float(test_ms))
-        self.n += 1
 
     def seconds(self, spec: RunSpec) -> float | None:
         """Expected seconds of ``spec``, or None before any run has finished."""

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -226,7 +227,7 @@ def run_study(
             import shutil
 
             shutil.rmtree(store.run_dir(s.slug))
-    model = CostModel(cfg.eval_episodes, _results(store, specs, states))
+    model = CostModel(cfg.eval_episodes, _results(store, ((s, states[s.slug]) for s in specs)))
     prog = Progress(len(specs), len(specs) - len(todo), workers, model, todo)
     if todo:
         _log(
@@ -296,16 +297,16 @@ def _stored_config(store: Store) -> StudyConfig:
 
 
 def _run_states(store: Store, cfg: StudyConfig) -> list[tuple[RunSpec, str]]:
-    """``(spec, state)`` of every run of the study's grid (see :meth:`Store.state`)."""
+    """``(spec, state)`` of every run of the study's grid (see :meth:`Store.run_state`)."""
     return [(s, store.run_state(s, cfg.eval_episodes)[0]) for s in run_specs(cfg, store)]
 
 
-def _results(store: Store, specs: list[RunSpec], states: dict[str, str]) -> list[dict[str, Any]]:
-    """The stored results of the grid's finished runs."""
+def _results(store: Store, states: Iterable[tuple[RunSpec, str]]) -> list[dict[str, Any]]:
+    """The stored results of the finished runs among ``(spec, state)`` pairs."""
     return [
         json.loads((store.run_dir(s.slug) / "result.json").read_text())
-        for s in specs
-        if states[s.slug] == "done"
+        for s, st in states
+        if st == "done"
     ]
 
 
@@ -340,8 +341,7 @@ def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
     if left:
         meta = store.root / "study.json"
         workers = int(json.loads(meta.read_text()).get("workers") or cfg.workers)
-        specs, states = [p[0] for p in pairs], {p[0].slug: p[1] for p in pairs}
-        model = CostModel(cfg.eval_episodes, _results(store, specs, states))
+        model = CostModel(cfg.eval_episodes, _results(store, pairs))
         eta = format_left(time_left(model, left, workers=workers))
         head += f"; about {eta} left on {workers} worker(s)"
     return "\n".join([head, *lines])
