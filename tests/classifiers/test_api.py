@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ import torch
 
 from visreward.classifiers import SuccessClassifier, TrainHistory
 from visreward.classifiers.checkpoint import FORMAT_NAME
+from visreward.classifiers.engines import OnnxEngine
 from visreward.demos.dataset import DemoDataset
 from visreward.errors import CheckpointError, ConfigError
 
@@ -38,7 +40,12 @@ def test_predict_contract(saved: Path, test_ds: DemoDataset) -> None:
     clf = SuccessClassifier.load(saved, engine="torch")
     frames = test_ds.frame_set().frames[:5]
     p = clf.predict(frames)
-    assert p.shape == (5,) and p.dtype == np.float32 and ((p >= 0) & (p <= 1)).all()
+    assert p.shape == (5,) and p.dtype == np.float32
+    # the probabilities of the stored model itself, in eval mode, without the engine's
+    # inference copy (BatchNorm moved behind the pool, channels_last)
+    with torch.inference_mode():
+        logit, _ = clf.model.eval()(torch.from_numpy(frames))
+    np.testing.assert_allclose(p, torch.sigmoid(logit).numpy(), rtol=1e-5, atol=1e-6)
     assert clf.classify(frames).dtype == bool
     assert clf.predict(frames[:0]).shape == (0,)
     assert not clf.model.training
@@ -51,7 +58,16 @@ def test_engines_agree(saved: Path, test_ds: DemoDataset) -> None:
     np.testing.assert_allclose(onnx_clf.predict(frames), torch_clf.predict(frames), atol=1e-5)
     np.testing.assert_allclose(onnx_clf.predict_progress(frames),
                                torch_clf.predict_progress(frames), atol=1e-5)
-    assert SuccessClassifier.load(saved).engine.name in ("onnx", "torch")
+    # the default ("auto") takes onnxruntime, a dependency of visreward, without falling
+    # back to PyTorch (which it would do with a RuntimeWarning)
+    auto = SuccessClassifier.load(saved, num_threads=1)
+    assert auto.engine_name == "auto"
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", message="onnxruntime engine unavailable")
+        assert isinstance(auto.engine, OnnxEngine) and auto.engine.name == "onnx"
+    np.testing.assert_allclose(auto.predict(frames), torch_clf.predict(frames), atol=1e-5)
+    np.testing.assert_allclose(auto.predict_progress(frames),
+                               torch_clf.predict_progress(frames), atol=1e-5)
     with pytest.raises(ConfigError):
         SuccessClassifier.load(saved, engine="tensorrt")
 

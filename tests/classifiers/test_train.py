@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch
+import torch.nn.functional as F
 
 from visreward.classifiers import (
     SuccessClassifier,
@@ -19,12 +21,26 @@ from .helpers import FAST_TRAIN, TINY_FAST, make_dataset
 
 
 def test_tcnn_learns_bright_square(tiny_tcnn: tuple[SuccessClassifier, TrainHistory],
-                                   test_ds: DemoDataset) -> None:
+                                   train_ds: DemoDataset, test_ds: DemoDataset) -> None:
     clf, history = tiny_tcnn
     m = evaluate_classifier(clf, test_ds)
     assert m["accuracy"] > 0.85 and m["roc_auc"] > 0.9, m
     assert m["progress_mae"] < 0.3
-    assert 1 <= history.best_epoch <= len(history.records)
+    # the returned weights are those of the recorded best epoch: their BCE on the held-out
+    # episodes, recomputed here with the eval-mode model, is that epoch's val_bce, and no
+    # epoch's val_bce beats it by more than min_delta
+    tc = clf.metadata["train_config"]
+    best = history.records[history.best_epoch - 1]
+    assert history.best_epoch == tc["best_epoch"] and best["epoch"] == history.best_epoch
+    assert best["val_bce"] <= min(r["val_bce"] for r in history.records) + tc["min_delta"]
+    fs = train_ds.frame_set(tc["kinds"])
+    val = fs.subset(np.isin(fs.episode, tc["val_episodes"]))
+    assert len(val) == tc["val_frames"] > 0
+    with torch.inference_mode():
+        logit, _ = clf.model.eval()(torch.from_numpy(val.frames))
+    bce = F.binary_cross_entropy_with_logits(logit, torch.from_numpy(val.success).float())
+    assert float(bce) == pytest.approx(best["val_bce"], rel=1e-4)
+    assert clf.metadata["metrics"]["val_bce"] == best["val_bce"]
     assert {"train_loss", "val_bce", "val_accuracy"} <= set(history.records[0])
 
 

@@ -36,17 +36,32 @@ def test_env_checker_and_frames(name):
     check_env(env.unwrapped, skip_render_check=True)
     env = task.make_env()
     env.reset(seed=0)
+    env.action_space.seed(0)
     for _ in range(3):
-        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
         assert not terminated and not truncated
     frame = render_rgb(env)
     assert frame.shape == (160, 160, 3) and frame.dtype == np.uint8
     assert frame.std() > 1.0  # not blank
     m = task.measure(env)
-    assert m >= 0
+    # the oracle measure, recomputed from the observation the env returned
+    assert m == pytest.approx(_measure_from_obs(name, obs), abs=1e-5)
+    assert m > task.threshold  # 3 random steps from reset do not solve a task
     assert task.dense_reward(m) == -m
-    assert task.sparse_reward(m) in (0.0, -1.0)
+    assert task.sparse_reward(m) == -1.0
     env.close()
+
+
+def _measure_from_obs(name, obs):
+    """Table 1's measure from a Gymnasium observation (not from the simulator state)."""
+    if name == "pendulum":  # [cos phi, sin phi, phi dot]
+        return abs(float(np.arctan2(obs[1], obs[0])))
+    if name == "reacher":  # [..., fingertip - target (x, y)]
+        return float(np.linalg.norm(obs[8:10]))
+    if name == "pusher":  # [qpos 7, qvel 7, tips_arm, object, goal (x, y, z each)]
+        return float(np.linalg.norm(obs[17:19] - obs[20:22]))
+    assert name == "fetch-reach"  # achieved_goal is the grip site's position
+    return float(np.linalg.norm(obs["achieved_goal"] - obs["desired_goal"]))
 
 
 @pytest.mark.parametrize("name", ALL)
@@ -207,7 +222,14 @@ def test_fetch_xray_draws_the_target_through_the_arm():
     # its rim, and its pixel count matches the sphere's
     assert changed.sum() > 0 and (changed & ~seen).sum() <= 0.25 * seen.sum()
     assert abs(xray_pixels(env) - int(seen.sum())) <= 0.25 * seen.sum()
-    assert not (with_xray[~changed] != plain[~changed]).any()
+    # every pixel of the (unoccluded) sphere is the half-and-half blend of the plain frame
+    # and the site's colour, whatever the sphere's shading there: a wrong alpha or colour,
+    # or a disc off by a pixel, leaves some of them unblended
+    colour = 255.0 * env.unwrapped.model.site_rgba[sid, :3]
+    blend = np.rint(0.5 * plain.astype(np.float64) + 0.5 * colour).astype(np.uint8)
+    # (the sphere's highlight is already pure red; elsewhere the blend brightens it)
+    assert (plain[seen] != blend[seen]).any(axis=-1).mean() >= 0.75
+    np.testing.assert_array_equal(with_xray[seen], blend[seen])
     # move the goal behind the gripper, as seen from the camera
     u = env.unwrapped
     grip = u._utils.get_site_xpos(u.model, u.data, "robot0:grip").copy()
