@@ -1,9 +1,11 @@
-"""Measure the scripted experts of ``visreward.tasks.experts`` on seeded episodes.
+"""Measure the registered tasks' scripted experts on seeded episodes.
 
-For each task, runs ``--episodes`` episodes of 100 steps (seeds 0..N-1) and prints the
-success rate (mean measure over the last 10 steps strictly below the threshold), the mean
-episode length (first step whose measure is below the threshold; 100 when never), and the
-mean / max of the final-10-step measure.
+For each task of ``visreward.tasks.TASKS`` that has an expert, runs ``--episodes`` episodes
+(seeds 0..N-1) in the env of ``Task.make_env(render=False)`` (so with the task's own setup,
+e.g. Fetch's ``ReachableGoal``) and prints the success rate (``episode_success``: mean of
+``Task.measure`` over the last 10 steps strictly below ``Task.threshold``), the mean episode
+length (``episode_length``: first step whose measure is below the threshold; the episode
+length when never), and the mean / median / p90 / max of the final-10-step measure.
 
     MUJOCO_GL=egl .venv/bin/python benchmarks/experts_check.py --task pusher --episodes 100
 """
@@ -13,94 +15,84 @@ from __future__ import annotations
 import argparse
 import os
 import time
-from collections.abc import Callable
 from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import gymnasium as gym
 import numpy as np
 
-from visreward.tasks.experts import EXPERTS
-
-STEPS = 100
-WINDOW = 10
-
-
-def _pendulum(env: Any) -> float:
-    theta = float(env.state[0])
-    return abs((theta + np.pi) % (2 * np.pi) - np.pi)
-
-
-def _body_dist(a: str, b: str) -> Callable[[Any], float]:
-    def measure(env: Any) -> float:
-        return float(np.linalg.norm(env.get_body_com(a)[:2] - env.get_body_com(b)[:2]))
-
-    return measure
+from visreward.tasks import (
+    SUCCESS_WINDOW,
+    TASKS,
+    Task,
+    episode_length,
+    episode_success,
+    get_task,
+)
 
 
-def _fetch(env: Any) -> float:
-    grip = env._utils.get_site_xpos(env.model, env.data, "robot0:grip")
-    return float(np.linalg.norm(np.asarray(grip) - np.asarray(env.goal)))
-
-
-TASKS: dict[str, tuple[str, Callable[[Any], float], float]] = {
-    "pendulum": ("Pendulum-v1", _pendulum, 0.15),
-    "reacher": ("Reacher-v5", _body_dist("fingertip", "target"), 0.01),
-    "pusher": ("Pusher-v5", _body_dist("object", "goal"), 0.01),
-    "fetch-reach": ("FetchReach-v4", _fetch, 0.01),
-}
+def expert_measures(task: Task, env: Any, seed: int, noise: float = 0.0) -> np.ndarray:
+    """The measure after each step of one seeded expert episode, driven as
+    :func:`visreward.demos.collect.record_episode` drives it (without rendering)."""
+    if task.expert is None:
+        raise ValueError(f"task {task.name!r} has no scripted expert")
+    obs, _ = env.reset(seed=seed)
+    expert = task.expert()
+    if noise:
+        expert.noise = noise  # type: ignore[attr-defined]
+    expert.reset(env.unwrapped, np.random.default_rng(seed))
+    values = []
+    for _ in range(task.episode_steps):
+        action = expert.act(env.unwrapped, obs)
+        assert env.action_space.contains(action), (task.name, action)
+        obs, _, terminated, _, _ = env.step(action)
+        values.append(task.measure(env))
+        if terminated:
+            raise RuntimeError(f"{task.env_id} terminated early; visreward tasks never do")
+    return np.asarray(values, dtype=np.float64)
 
 
 def run_task(name: str, episodes: int, noise: float = 0.0, verbose: bool = False) -> dict[str, Any]:
-    """Run ``episodes`` seeded episodes of the expert for ``name`` and summarise them."""
-    env_id, measure, threshold = TASKS[name]
-    if name == "fetch-reach":
-        import gymnasium_robotics
-
-        gym.register_envs(gymnasium_robotics)
-    env = gym.make(env_id, max_episode_steps=STEPS)
-    expert = EXPERTS[name](noise=noise)
-    finals, lengths = [], []
-    for seed in range(episodes):
-        obs, _ = env.reset(seed=seed)
-        expert.reset(env.unwrapped, np.random.default_rng(seed))
-        values = []
-        for _ in range(STEPS):
-            action = expert.act(env.unwrapped, obs)
-            assert env.action_space.contains(action), (name, action)
-            obs, _, _, _, _ = env.step(action)
-            values.append(measure(env.unwrapped))
-        final = float(np.mean(values[-WINDOW:]))
-        below = np.flatnonzero(np.asarray(values) < threshold)
-        finals.append(final)
-        lengths.append(int(below[0]) + 1 if below.size else STEPS)
-        if verbose:
-            print(f"  seed {seed:3d}: final {final:.4f}  length {lengths[-1]:3d}")
-    env.close()
+    """Run ``episodes`` seeded episodes of the expert of task ``name`` and summarise them."""
+    task = get_task(name)
+    env = task.make_env(render=False)
+    finals, lengths, successes = [], [], []
+    try:
+        for seed in range(episodes):
+            m = expert_measures(task, env, seed, noise)
+            finals.append(float(m[-SUCCESS_WINDOW:].mean()))
+            lengths.append(episode_length(m, task.threshold))
+            successes.append(episode_success(m, task.threshold))
+            if verbose:
+                print(f"  seed {seed:3d}: final {finals[-1]:.4f}  length {lengths[-1]:3d}")
+    finally:
+        env.close()
     arr = np.asarray(finals)
     return {
         "task": name,
-        "success": float(np.mean(arr < threshold) * 100.0),
+        "success": float(np.mean(successes) * 100.0),
         "length": float(np.mean(lengths)),
         "mean": float(arr.mean()),
         "median": float(np.median(arr)),
         "p90": float(np.quantile(arr, 0.9)),
         "max": float(arr.max()),
-        "failed": [i for i, f in enumerate(finals) if f >= threshold],
+        "failed": [i for i, ok in enumerate(successes) if not ok],
     }
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    with_expert = [n for n in TASKS.names() if TASKS.get(n).expert is not None]
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument(
-        "--task", choices=sorted(TASKS), default=None, help="one task (default all)"
+        "--task", choices=with_expert, default=None, help="one task (default all)"
     )
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--noise", type=float, default=0.0, help="expert action noise")
     parser.add_argument("--verbose", action="store_true", help="print every episode")
     args = parser.parse_args()
-    names = [args.task] if args.task else list(TASKS)
+    if args.episodes < 1:
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    names = [args.task] if args.task else with_expert
     print(
         f"{'task':12s} {'success%':>8s} {'length':>7s} {'mean':>8s} {'median':>8s} "
         f"{'p90':>8s} {'max':>8s} {'sec':>6s}"
