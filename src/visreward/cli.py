@@ -139,6 +139,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         args.out,
         resume=args.resume,
         n_envs=args.n_envs,
+        torch_threads=args.torch_threads,
         verbose=0 if args.quiet else 1,
         command=["visreward", *sys.argv[1:]],
     )
@@ -148,7 +149,19 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from visreward.agents.evaluate import evaluate_run
+    from visreward.io import read_json
+    from visreward.provenance import foreign_origin
 
+    cfg = Path(args.run_dir) / "config.json"
+    if cfg.exists():
+        why = foreign_origin(read_json(cfg).get("written_by"))
+        if why:
+            print(
+                f"visreward: warning: {args.run_dir!r} may not be yours: {why}. Loading a "
+                f"run's model.zip unpickles it, which can run code: evaluate only run "
+                f"folders from people you trust.",
+                file=sys.stderr,
+            )
     result = evaluate_run(args.run_dir, args.episodes, progress=not args.quiet)
     keys = (
         "slug",
@@ -186,7 +199,7 @@ def _cmd_classifier_train(args: argparse.Namespace) -> int:
     clf.save(out)
     clf = SuccessClassifier.load(out)
     metrics = evaluate_classifier(clf, test)
-    from visreward.agents.spec import write_json_atomic
+    from visreward.io import write_json_atomic
 
     write_json_atomic(out.with_suffix(".json"), metrics)
     write_table2({task.name: {clf.arch: metrics}}, out.with_suffix(".md"))
@@ -215,6 +228,11 @@ def _cmd_study_run(args: argparse.Namespace) -> int:
 
     cfg = load_config(args.config, parse_overrides(args.override))
     out = args.out or f"studies/{cfg.name}"
+    if args.dry_run:
+        from visreward.study import dry_run
+
+        print(dry_run(cfg, out))
+        return 0
     report = run_study(cfg, out, backend=args.backend, workers=args.workers, address=args.address)
     print(f"report: {report}")
     return 0
@@ -340,6 +358,11 @@ def build_parser() -> argparse.ArgumentParser:
     sr.add_argument("--backend", choices=("local", "ray"), default=None)
     sr.add_argument("--workers", type=_positive_int, default=None)
     sr.add_argument("--address", default=None, help="Ray cluster address (ray backend)")
+    sr.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="list what would be kept, continued, redone or run; change nothing",
+    )
     sr.add_argument(
         "--override",
         action="append",

@@ -43,3 +43,7 @@ class CheckpointError(VisrewardError):
 
 class SetupError(VisrewardError):
     """The installation cannot run visreward (e.g. an incompatible MuJoCo)."""
+
+
+class StoreError(VisrewardError):
+    """A stored file (result, checkpoint, lock) is damaged, locked, or not what it claims."""

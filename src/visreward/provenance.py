@@ -43,5 +43,31 @@ def git_commit() -> str:
         return "unknown"
 
 
+def origin() -> dict[str, str]:
+    """Who wrote a file: user and host (recorded, so a reader can tell a foreign run)."""
+    import getpass
+    import socket
+
+    try:
+        user = getpass.getuser()
+    except (KeyError, OSError):
+        import os
+
+        user = str(os.getuid())
+    return {"user": user, "host": socket.gethostname()}
+
+
 def provenance() -> dict[str, Any]:
-    return {"versions": package_versions(), "git_commit": git_commit()}
+    return {"versions": package_versions(), "git_commit": git_commit(), "written_by": origin()}
+
+
+def foreign_origin(recorded: dict[str, Any] | None) -> str | None:
+    """A warning when ``recorded`` (a file's ``written_by``) names another user or machine
+    than this one, or names none; ``None`` when it is this user on this machine."""
+    here = origin()
+    if not recorded:
+        return "it records no author (written by an older visreward or by hand)"
+    if recorded.get("user") != here["user"] or recorded.get("host") != here["host"]:
+        return (f"it was written by user {recorded.get('user')!r} on "
+                f"{recorded.get('host')!r}, not by {here['user']!r} on {here['host']!r}")
+    return None

@@ -17,7 +17,7 @@ import numpy as np
 import yaml
 from stable_baselines3 import DDPG, PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.noise import NormalActionNoise
+from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
 from visreward.errors import ConfigError
 from visreward.registry import Registry
@@ -38,6 +38,12 @@ for _a in (
     AlgoSpec("ppo", PPO, False),
 ):
     ALGORITHMS.register(_a.name, _a)
+
+ACTION_NOISE: dict[str, Any] = {
+    "normal": NormalActionNoise,
+    "ou": OrnsteinUhlenbeckActionNoise,
+}
+"""``action_noise`` values: exploration noise of scale ``action_noise_std`` (off-policy)."""
 
 # keys consumed by visreward rather than passed to the SB3 constructor
 _OWN_KEYS = {"n_envs", "vec_env", "action_noise", "action_noise_std"}
@@ -81,6 +87,16 @@ def check_hyperparams(algo: str, params: dict[str, Any]) -> None:
     allowed = set(inspect.signature(cls.__init__).parameters) - {"self", "env"}
     allowed |= _OWN_KEYS
     bad = [k for k in params if k not in allowed]
+    noise = params.get("action_noise")
+    if noise is not None and noise not in ACTION_NOISE:
+        raise ConfigError(
+            f"action_noise must be one of {', '.join(ACTION_NOISE)} or null, got {noise!r}"
+        )
+    if noise is not None and not ALGORITHMS.get(algo).off_policy:
+        raise ConfigError(f"action_noise is for off-policy algorithms, not {algo}")
+    std = params.get("action_noise_std", 0.1)
+    if not isinstance(std, (int, float)) or isinstance(std, bool) or not std > 0:
+        raise ConfigError(f"action_noise_std must be a number > 0, got {std!r}")
     if bad:
         hints = []
         for k in bad:
@@ -103,10 +119,12 @@ def build_model(
     # the caller's hyperparameters and the run spec they came from
     kwargs = copy.deepcopy({k: v for k, v in params.items() if k not in _OWN_KEYS})
     policy = kwargs.pop("policy", "MlpPolicy")
-    if spec.off_policy and params.get("action_noise") == "normal" and algo != "sac":
+    check_hyperparams(algo, params)
+    noise = params.get("action_noise")
+    if noise is not None:
         n = env.action_space.shape[-1]
         std = float(params.get("action_noise_std", 0.1))
-        kwargs["action_noise"] = NormalActionNoise(np.zeros(n), std * np.ones(n))
+        kwargs["action_noise"] = ACTION_NOISE[noise](mean=np.zeros(n), sigma=std * np.ones(n))
     try:
         return spec.cls(
             policy,

@@ -12,6 +12,8 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from visreward.agents.checkpoints import save_checkpoint
+from visreward.io import atomic_path
 from visreward.tasks import Task, episode_length, episode_success
 
 CURVE_FIELDS = (
@@ -76,12 +78,10 @@ def truncate_csv(path: Path, max_step: int) -> None:
     if fields is None:
         return
     kept = [r for r in rows if int(float(r["step"])) <= max_step]
-    tmp = path.with_name(f".{path.name}.tmp")
-    with tmp.open("w", newline="") as f:
+    with atomic_path(path) as tmp, tmp.open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(fields))
         w.writeheader()
         w.writerows(kept)
-    os.replace(tmp, path)
 
 
 class _Periodic(BaseCallback):
@@ -148,12 +148,14 @@ class RewardHealth(_Periodic):
     """Agreement of the visual reward's success decision with the oracle's on visited states.
 
     Every ``every`` steps, writes confusion counts (visual decision vs oracle success) of the
-    interval to ``health.csv``.
+    interval to ``health.csv``. The visual decision is ``info["success_prob"] >= threshold``:
+    pass the reward classifier's own ``threshold`` (stored in its checkpoint).
     """
 
-    def __init__(self, path: Path, every: int) -> None:
+    def __init__(self, path: Path, every: int, threshold: float = 0.5) -> None:
         super().__init__(every)
         self.path = path
+        self.threshold = float(threshold)
         self._reset()
 
     def _reset(self) -> None:
@@ -165,7 +167,7 @@ class RewardHealth(_Periodic):
         for info, r in zip(self.locals["infos"], self.locals["rewards"], strict=False):
             if "success_prob" not in info:
                 continue
-            v, o = info["success_prob"] >= 0.5, bool(info["oracle_success"])
+            v, o = info["success_prob"] >= self.threshold, bool(info["oracle_success"])
             self.counts[(0 if o else 1) if v else (2 if o else 3)] += 1
             self.rewards.append(float(r))
             self.probs.append(float(info["success_prob"]))
@@ -197,11 +199,12 @@ class RewardHealth(_Periodic):
 
 
 class Checkpoint(_Periodic):
-    """Every ``every`` steps: model, replay buffer and step count, each written atomically."""
+    """Every ``every`` steps, a checkpoint unit (:mod:`visreward.agents.checkpoints`);
+    ``extra()`` gives what else its ``state.json`` records (e.g. the wall time so far)."""
 
-    def __init__(self, folder: Path, every: int, on_save: Any = None) -> None:
+    def __init__(self, folder: Path, every: int, extra: Any = None) -> None:
         super().__init__(every)
-        self.folder, self.on_save = folder, on_save
+        self.folder, self.extra = folder, extra
 
     def _on_step(self) -> bool:
         if self._due():
@@ -209,20 +212,4 @@ class Checkpoint(_Periodic):
         return True
 
     def save(self) -> None:
-        save_checkpoint(self.model, self.folder)
-        if self.on_save is not None:
-            self.on_save(self.model.num_timesteps)
-
-
-def save_checkpoint(model: Any, folder: Path) -> None:
-    folder.mkdir(parents=True, exist_ok=True)
-    tmp = folder / ".model.tmp.zip"
-    model.save(tmp)
-    if hasattr(model, "replay_buffer") and model.replay_buffer is not None:
-        btmp = folder / ".replay_buffer.tmp.pkl"
-        model.save_replay_buffer(btmp)
-        os.replace(btmp, folder / "replay_buffer.pkl")
-    os.replace(tmp, folder / "model.zip")
-    from visreward.agents.spec import write_json_atomic
-
-    write_json_atomic(folder / "state.json", {"num_timesteps": int(model.num_timesteps)})
+        save_checkpoint(self.model, self.folder, self.extra() if self.extra else None)

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import json
-import os
-import tempfile
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
@@ -16,6 +13,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from visreward.agents.algos import ALGORITHMS
 from visreward.errors import ConfigError
+from visreward.io import write_json_atomic  # noqa: F401  (re-exported for old imports)
 from visreward.rewards import TaskEnv, VecVisualReward, get_reward
 from visreward.rewards.base import FrameClassifier
 from visreward.tasks import get_task
@@ -61,6 +59,12 @@ class RunSpec:
         get_task(self.task)
         ALGORITHMS.get(self.algo)
         reward = get_reward(self.reward)
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+            raise ConfigError(f"seed must be an integer >= 0, got {self.seed!r}")
+        if self.threshold is not None and not (
+            isinstance(self.threshold, (int, float)) and self.threshold > 0
+        ):
+            raise ConfigError(f"threshold must be a number > 0, got {self.threshold!r}")
         if not isinstance(self.steps, int) or self.steps <= 0:
             raise ConfigError(f"steps must be a positive integer, got {self.steps!r}")
         for name in ("eval_every", "eval_episodes", "checkpoint_every"):
@@ -104,16 +108,21 @@ class RunSpec:
         return cls(**d)
 
 
-def write_json_atomic(path: Path, obj: Any) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+def load_model(algo: str, path: Path, **kwargs: Any) -> Any:
+    """An SB3 model from ``path``, or :class:`~visreward.errors.CheckpointError` naming the
+    file when it is missing, truncated or not an SB3 model of ``algo``. Loading unpickles
+    parts of the file: load only run folders you trust (see the README)."""
+    from visreward.errors import CheckpointError
+
+    if not path.exists():
+        raise CheckpointError(f"model {str(path)!r} does not exist")
     try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(obj, f, indent=2, default=str)
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are shared
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        return ALGORITHMS.get(algo).cls.load(path, device="cpu", **kwargs)
+    except Exception as exc:  # zipfile, pickle, torch and SB3 errors alike
+        raise CheckpointError(
+            f"model {str(path)!r} cannot be loaded as a {algo} model "
+            f"({type(exc).__name__}: {exc}); is it truncated or from another algorithm?"
+        ) from None
 
 
 def load_classifier(spec: RunSpec) -> FrameClassifier | None:

@@ -6,8 +6,10 @@ A run folder holds::
     tb/                TensorBoard logs
     curve.csv          learning curve: oracle success rate of a short evaluation per interval
     health.csv         visual runs: visual-vs-oracle success decisions per interval
-    checkpoints/       model.zip, replay_buffer.pkl, state.json (for --resume)
+    checkpoints/       the last two checkpoint units, step-<N>/ (model.zip,
+                       replay_buffer.pkl, state.json), for --resume; see agents.checkpoints
     model.zip          the final model
+    .lock              held while a process trains the run (one writer per run folder)
     train.json         written last: wall time, steps/s, reward-health summary
 """
 
@@ -25,28 +27,18 @@ from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from visreward.agents.algos import ALGORITHMS, build_model, check_hyperparams, hyperparams
-from visreward.agents.callbacks import (
-    Checkpoint,
-    LearningCurve,
-    RewardHealth,
-    save_checkpoint,
-    truncate_csv,
-)
-from visreward.agents.spec import (
-    CURVE_SEED,
-    RunSpec,
-    env_factory,
-    load_classifier,
-    make_vec_env,
-    write_json_atomic,
-)
+from visreward.agents.callbacks import Checkpoint, LearningCurve, RewardHealth, truncate_csv
+from visreward.agents.checkpoints import CheckpointRef, load_latest, save_checkpoint
+from visreward.agents.spec import CURVE_SEED, RunSpec, env_factory, load_classifier, make_vec_env
 from visreward.errors import ConfigError
+from visreward.io import atomic_path, ensure_dir, write_json_atomic
+from visreward.locks import FolderLock
 from visreward.provenance import provenance
 from visreward.rewards import get_reward
 from visreward.tasks import get_task
 
 
-def _same_spec(old: dict[str, Any], new: RunSpec) -> bool:
+def same_spec(old: dict[str, Any], new: RunSpec) -> bool:
     """Whether a stored spec (``config.json``) is ``new`` up to its step budget. Compared by
     :meth:`RunSpec.identity`, so a spec stored before a field was added (e.g. ``tag``) still
     matches while ``new`` holds that field's default."""
@@ -58,6 +50,10 @@ def _same_spec(old: dict[str, Any], new: RunSpec) -> bool:
     stored.pop("steps", None)
     want.pop("steps", None)
     return stored == want
+
+
+def _warn(msg: str) -> None:
+    print(f"visreward: warning: {msg}", file=sys.stderr)
 
 
 FALSE_SUCCESS_LIMIT = 0.25
@@ -115,41 +111,72 @@ def train_run(
     torch_threads: int | None = None,
     verbose: int = 0,
     command: list[str] | None = None,
+    lock_wait: float = 0,
 ) -> dict[str, Any]:
-    """Train ``spec`` into folder ``out``; with ``resume``, continue from its checkpoint."""
+    """Train ``spec`` into folder ``out``; with ``resume``, continue from its newest sound
+    checkpoint (or from its final model, when ``spec.steps`` grew past a finished run).
+
+    One process at a time trains a run folder: a second one is refused (after waiting up
+    to ``lock_wait`` seconds) with an error naming the first.
+    """
     out = Path(out)
-    task = get_task(spec.task, threshold=spec.threshold)
+    get_task(spec.task, threshold=spec.threshold)
     params = hyperparams(spec.algo, spec.task, spec.overrides)
     check_hyperparams(spec.algo, params)
     vec_kind = params.get("vec_env", "dummy")
     if vec_kind not in ("dummy", "subproc"):
         raise ConfigError(f"vec_env must be 'dummy' or 'subproc', got {vec_kind!r}")
+    ensure_dir(out, "run folder")
+    with FolderLock(out, "run folder", wait=lock_wait):
+        return _train_locked(spec, out, params, resume, n_envs, torch_threads, verbose, command)
+
+
+def _check_folder(spec: RunSpec, out: Path, resume: bool) -> dict[str, Any] | None:
+    """Refuse a folder that holds another run; the finished result when ``out`` already
+    holds ``spec`` trained to its budget (e.g. a kill during the evaluation after it)."""
+    if not (out / "config.json").exists():
+        return None
+    old = json.loads((out / "config.json").read_text())["spec"]
+    ckpt = out / "checkpoints"
+    if not resume:
+        if (out / "train.json").exists() or ckpt.exists():
+            raise ConfigError(
+                f"run folder {str(out)!r} already holds a run; pass --resume "
+                f"to continue it or choose another --out"
+            )
+    elif not same_spec(old, spec):
+        raise ConfigError(
+            f"run folder {str(out)!r} holds another run ({old}); "
+            f"cannot resume it as {spec.to_dict()}"
+        )
+    done = out / "train.json"
+    if resume and done.exists() and (out / "model.zip").exists():
+        finished = json.loads(done.read_text())
+        if int(finished["steps"]) >= spec.steps:
+            return dict(finished)
+    return None
+
+
+def _train_locked(
+    spec: RunSpec,
+    out: Path,
+    params: dict[str, Any],
+    resume: bool,
+    n_envs: int | None,
+    torch_threads: int | None,
+    verbose: int,
+    command: list[str] | None,
+) -> dict[str, Any]:
+    task = get_task(spec.task, threshold=spec.threshold)
     if torch_threads:
         torch.set_num_threads(torch_threads)
     # fail early on a bad checkpoint; its engine is built here, with the threads just set,
     # so that the ONNX export is not timed as training
     classifier = load_classifier(spec)
+    finished = _check_folder(spec, out, resume)
+    if finished is not None:
+        return finished
     ckpt = out / "checkpoints"
-    start_steps = 0
-    if out.exists() and (out / "config.json").exists():
-        old = json.loads((out / "config.json").read_text())["spec"]
-        if not resume:
-            if (out / "train.json").exists() or ckpt.exists():
-                raise ConfigError(
-                    f"run folder {str(out)!r} already holds a run; pass --resume "
-                    f"to continue it or choose another --out"
-                )
-        elif not _same_spec(old, spec):
-            raise ConfigError(
-                f"run folder {str(out)!r} holds another run ({old}); "
-                f"cannot resume it as {spec.to_dict()}"
-            )
-        done = out / "train.json"
-        if resume and done.exists() and (out / "model.zip").exists():
-            finished = json.loads(done.read_text())
-            if int(finished["steps"]) >= spec.steps:
-                return dict(finished)  # already trained to this budget (e.g. killed in eval)
-    out.mkdir(parents=True, exist_ok=True)
     write_json_atomic(
         out / "config.json",
         {
@@ -162,34 +189,42 @@ def train_run(
 
     n = int(n_envs or params.get("n_envs", 1))
     # subproc: each env steps and renders in its own process (the classifier stays here)
-    venv = make_vec_env(spec, n, classifier, subprocess=vec_kind == "subproc")
+    venv = make_vec_env(spec, n, classifier, subprocess=params.get("vec_env") == "subproc")
     algo = ALGORITHMS.get(spec.algo)
-    if resume and (ckpt / "state.json").exists():
-        model = algo.cls.load(ckpt / "model.zip", env=venv, device="cpu")
-        if isinstance(model, OffPolicyAlgorithm) and (ckpt / "replay_buffer.pkl").exists():
-            model.load_replay_buffer(ckpt / "replay_buffer.pkl")
+
+    def load(ref: CheckpointRef) -> Any:
+        m = algo.cls.load(ref.model, env=venv, device="cpu")
+        if isinstance(m, OffPolicyAlgorithm) and ref.buffer.exists():
+            m.load_replay_buffer(ref.buffer)
+        return m
+
+    loaded = load_latest(ckpt, load, log=_warn) if resume else None
+    start_steps, prior_wall = 0, 0.0
+    if loaded is not None:
+        model, state = loaded
         start_steps = int(model.num_timesteps)
+        prior_wall = float(state.get("wall_s", 0.0))
         for name in ("curve.csv", "health.csv"):
             truncate_csv(out / name, start_steps)
     else:
         model = build_model(spec.algo, venv, params, spec.seed, str(out / "tb"), verbose)
         for name in ("curve.csv", "health.csv"):
             (out / name).unlink(missing_ok=True)
-    prior_wall = 0.0
-    if (out / "checkpoints" / "wall.json").exists() and start_steps:
-        prior_wall = float(json.loads((ckpt / "wall.json").read_text())["wall_s"])
 
     eval_env = env_factory(spec, render=False)()
     seeds = [CURVE_SEED + i for i in range(spec.eval_episodes)]
     curve = LearningCurve(out / "curve.csv", eval_env, task, spec.eval_every, seeds, prior_wall)
     t0 = time.perf_counter()
 
-    def on_save(_step: int) -> None:
-        write_json_atomic(ckpt / "wall.json", {"wall_s": prior_wall + time.perf_counter() - t0})
+    def extra() -> dict[str, Any]:
+        return {"wall_s": round(prior_wall + time.perf_counter() - t0, 2)}
 
-    callbacks: list[Any] = [curve, Checkpoint(ckpt, spec.checkpoint_every, on_save)]
+    callbacks: list[Any] = [curve, Checkpoint(ckpt, spec.checkpoint_every, extra)]
     if get_reward(spec.reward).visual:
-        callbacks.append(RewardHealth(out / "health.csv", spec.eval_every))
+        assert classifier is not None
+        callbacks.append(
+            RewardHealth(out / "health.csv", spec.eval_every, threshold=classifier.threshold)
+        )
     remaining = spec.steps - start_steps
     if remaining > 0:
         model.learn(
@@ -203,10 +238,9 @@ def train_run(
     if curve.last_step != model.num_timesteps and remaining > 0:
         curve.num_timesteps = model.num_timesteps
         curve.record()  # the curve always ends at the final step
-    save_checkpoint(model, ckpt)
-    tmp = out / ".model.tmp.zip"
-    model.save(tmp)
-    tmp.replace(out / "model.zip")
+    save_checkpoint(model, ckpt, {"wall_s": round(wall, 2)})
+    with atomic_path(out / "model.zip") as tmp:
+        model.save(tmp)
     venv.close()
     eval_env.close()
     trained = int(model.num_timesteps)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import queue
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any, Protocol
@@ -29,17 +30,53 @@ def threads_per_worker(workers: int) -> int:
     return max(1, (os.cpu_count() or 1) // max(workers, 1))
 
 
+_STARTED: Any = None
+"""In a pool worker: the queue on which it tells the driver which item really started."""
+
+
+def _die_with_parent(parent: int) -> None:
+    """Make this worker end when the driver ends, even by ``kill -9`` (which gives the
+    driver no chance to stop its pool): Linux's parent-death signal, and on any platform
+    a thread that exits once the parent is gone."""
+    import ctypes
+    import signal
+    import threading
+    import time
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    if os.getppid() != parent:  # the driver died before the signal was armed
+        os._exit(1)
+    threading.Thread(target=watch, daemon=True, name="die-with-parent").start()
+
+
+def _init_worker(parent: int, started: Any) -> None:
+    global _STARTED
+    _die_with_parent(parent)
+    _STARTED = started
+
+
 def _announce_and_run(
-    fn: Callable[[dict[str, Any]], dict[str, Any]], index: int, item: dict[str, Any], started: Any
+    fn: Callable[[dict[str, Any]], dict[str, Any]], index: int, item: dict[str, Any]
 ) -> dict[str, Any]:
     """Tell the parent that this item really started (a pool marks a future "running" as
     soon as it is queued for a worker, one ahead of the free workers), then run it."""
-    started.put(index)
+    _STARTED.put(index)
     return fn(item)
 
 
 class LocalBackend:
-    """One run per process in a pool of ``workers`` (spawned: no GL state is inherited)."""
+    """One run per process in a pool of ``workers`` (spawned: no GL state is inherited).
+    The workers end with the driver, even when it is killed with ``kill -9``."""
 
     def __init__(self, workers: int = 1) -> None:
         if workers < 1:
@@ -55,19 +92,25 @@ class LocalBackend:
         if not items:
             return
         ctx = mp.get_context("spawn")
-        with ctx.Manager() as manager, ProcessPoolExecutor(
-            max_workers=self.workers, mp_context=ctx
+        started = ctx.Queue()
+        with ProcessPoolExecutor(
+            max_workers=self.workers,
+            mp_context=ctx,
+            initializer=_init_worker,
+            initargs=(os.getpid(), started),
         ) as pool:
-            started = manager.Queue()
             futures: dict[Future[dict[str, Any]], dict[str, Any]] = {
-                pool.submit(_announce_and_run, fn, i, it, started): it
-                for i, it in enumerate(items)
+                pool.submit(_announce_and_run, fn, i, it): it for i, it in enumerate(items)
             }
             pending = set(futures)
             while pending:
                 finished, pending = wait(pending, timeout=1.0, return_when=FIRST_COMPLETED)
-                while not started.empty():
-                    on_event("running", items[started.get()], None)
+                while True:
+                    try:
+                        index = started.get_nowait()
+                    except queue.Empty:
+                        break
+                    on_event("running", items[index], None)
                 for f in finished:
                     exc = f.exception()
                     if exc is None:

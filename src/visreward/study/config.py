@@ -15,7 +15,7 @@ from typing import Any
 
 import yaml
 
-from visreward.errors import ConfigError
+from visreward.errors import ConfigError, UnknownNameError
 
 PRESETS = ("quick", "reduced", "paper")
 BACKENDS = ("local", "ray")
@@ -71,6 +71,12 @@ class StudyConfig:
     resources: dict[str, float] = field(default_factory=lambda: {"num_cpus": 1, "num_gpus": 0})
     max_retries: int = 2
 
+    def __post_init__(self) -> None:
+        """Validate every field; one :class:`ConfigError` names every bad value."""
+        errors = _check(self)
+        if errors:
+            raise ConfigError("invalid study config:\n  - " + "\n  - ".join(errors))
+
     def to_dict(self) -> dict[str, Any]:
         return json.loads(json.dumps(asdict(self)))
 
@@ -82,102 +88,141 @@ class StudyConfig:
         return hashlib.sha256(json.dumps(sub, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def _check(d: dict[str, Any]) -> list[str]:
+NAME_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_.")
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _names(key: str, vals: Any, reg: Any) -> list[str]:
+    """Errors for a list of registry names (each unknown one with the closest valid one)."""
+    from visreward.errors import UnknownNameError
+
+    if not isinstance(vals, (list, tuple)) or not vals:
+        return [f"{key} must be a non-empty list, got {vals!r}"]
+    out = []
+    for v in vals:
+        if v not in reg:
+            out.append(f"{key}: {UnknownNameError(reg.kind, str(v), reg)}")
+    if len(set(map(str, vals))) != len(vals):
+        out.append(f"{key} must not repeat a name, got {list(vals)!r}")
+    return out
+
+
+def _check_overrides(ov: Any, algos: Any) -> list[str]:
+    from visreward.agents.algos import ALGORITHMS, check_hyperparams
+
+    if not isinstance(ov, dict) or not all(isinstance(v, dict) for v in ov.values()):
+        return [f"overrides must map algorithm -> {{key: value}}, got {ov!r}"]
+    out = []
+    for algo, params in ov.items():
+        if algo not in ALGORITHMS:
+            out.append(f"overrides: {UnknownNameError(ALGORITHMS.kind, str(algo), ALGORITHMS)}")
+            continue
+        try:
+            check_hyperparams(algo, params)
+        except ConfigError as exc:
+            out.append(f"overrides[{algo!r}]: {exc}")
+    return out
+
+
+def _check(c: StudyConfig) -> list[str]:
     from visreward.agents.algos import ALGORITHMS
     from visreward.classifiers import ARCHITECTURES
     from visreward.rewards import REWARDS
     from visreward.tasks import TASKS
 
     errors: list[str] = []
-    known = set(StudyConfig.__dataclass_fields__)
-    for k in d:
-        if k not in known:
-            import difflib
-
-            close = difflib.get_close_matches(k, known, n=1)
-            errors.append(
-                f"unknown key {k!r}" + (f" (did you mean {close[0]!r}?)" if close else "")
-            )
-    for key in ("name", "tasks", "algorithms", "rewards", "seeds", "steps"):
-        if key not in d:
-            errors.append(f"missing key {key!r}")
-    for key, reg in (
-        ("tasks", TASKS),
-        ("algorithms", ALGORITHMS),
-        ("rewards", REWARDS),
-        ("classifiers", ARCHITECTURES),
-    ):
-        vals = d.get(key, [])
-        if not isinstance(vals, list) or not vals:
-            if key in d:
-                errors.append(f"{key} must be a non-empty list, got {vals!r}")
-            continue
-        for v in vals:
-            if v not in reg:
-                errors.append(f"{key}: unknown {reg.kind} {v!r} (allowed: {', '.join(reg)})")
-    seeds = d.get("seeds", [])
-    bad_seeds = not (isinstance(seeds, list) and seeds and all(isinstance(s, int) for s in seeds))
-    if bad_seeds and "seeds" in d:
+    if not isinstance(c.name, str) or not c.name or c.name.startswith(".") or not set(
+        c.name
+    ) <= NAME_CHARS:
+        errors.append(
+            f"name must be letters, digits, '-', '_' or '.' (not first), as it names the "
+            f"folder studies/<name>; got {c.name!r}"
+        )
+    errors += _names("tasks", c.tasks, TASKS)
+    errors += _names("algorithms", c.algorithms, ALGORITHMS)
+    errors += _names("rewards", c.rewards, REWARDS)
+    errors += _names("classifiers", c.classifiers, ARCHITECTURES)
+    seeds = c.seeds
+    if not (isinstance(seeds, (list, tuple)) and seeds and all(_is_int(s) for s in seeds)):
         errors.append(f"seeds must be a non-empty list of integers, got {seeds!r}")
-    steps = d.get("steps", {})
-    if not isinstance(steps, dict):
-        errors.append(f"steps must map task -> steps, got {steps!r}")
     else:
-        for t in d.get("tasks", []) or []:
-            if t not in steps:
+        if any(s < 0 for s in seeds):
+            errors.append(f"seeds must be integers >= 0, got {list(seeds)!r}")
+        if len(set(seeds)) != len(seeds):
+            errors.append(f"seeds must not repeat (each seed is one run), got {list(seeds)!r}")
+    if not isinstance(c.steps, dict):
+        errors.append(f"steps must map task -> steps, got {c.steps!r}")
+    else:
+        for t in c.tasks if isinstance(c.tasks, (list, tuple)) else ():
+            if t not in c.steps:
                 errors.append(f"steps: no budget for task {t!r}")
-        for t, n in steps.items():
-            if not isinstance(n, int) or n <= 0:
+        for t, n in c.steps.items():
+            if not _is_int(n) or n <= 0:
                 errors.append(f"steps[{t!r}] must be a positive integer, got {n!r}")
-    for key in (
-        "eval_episodes",
-        "curve_every",
-        "curve_episodes",
-        "checkpoint_every",
-        "demos_train",
-        "demos_test",
-        "workers",
-    ):
-        if key in d and (not isinstance(d[key], int) or isinstance(d[key], bool) or d[key] < 1):
-            errors.append(f"{key} must be a positive integer, got {d[key]!r}")
-    for key in ("demos_random", "demos_noisy"):
-        if key in d and (not isinstance(d[key], int) or d[key] < 0):
-            errors.append(f"{key} must be an integer >= 0, got {d[key]!r}")
-    if "max_retries" in d and (not isinstance(d["max_retries"], int) or d["max_retries"] < 0):
-        errors.append(f"max_retries must be an integer >= 0, got {d['max_retries']!r}")
-    if d.get("backend", "local") not in BACKENDS:
-        errors.append(f"backend must be one of {', '.join(BACKENDS)}, got {d.get('backend')!r}")
-    rcs = d.get("reward_classifiers", list(StudyConfig.reward_classifiers))  # the defaults
-    trained = d.get("classifiers") or list(StudyConfig.classifiers)
-    if not isinstance(rcs, list) or not rcs or len(set(map(str, rcs))) != len(rcs):
+    for key in ("eval_episodes", "curve_every", "curve_episodes", "checkpoint_every",
+                "demos_train", "demos_test", "workers"):
+        v = getattr(c, key)
+        if not _is_int(v) or v < 1:
+            errors.append(f"{key} must be a positive integer, got {v!r}")
+    for key in ("demos_random", "demos_noisy", "max_retries"):
+        v = getattr(c, key)
+        if not _is_int(v) or v < 0:
+            errors.append(f"{key} must be an integer >= 0, got {v!r}")
+    if c.backend not in BACKENDS:
+        errors.append(f"backend must be one of {', '.join(BACKENDS)}, got {c.backend!r}")
+    rcs, trained = c.reward_classifiers, c.classifiers
+    if not isinstance(rcs, (list, tuple)) or not rcs or len(set(map(str, rcs))) != len(rcs):
         errors.append(f"reward_classifiers must be a non-empty list without repeats, got {rcs!r}")
     else:
         for rc in rcs:
             if rc not in trained:
                 errors.append(
                     f"reward_classifiers: {rc!r} is not trained; it must be one of "
-                    f"classifiers {trained}"
+                    f"classifiers {list(trained)}"
                 )
-    ov = d.get("overrides", {})
-    if not isinstance(ov, dict) or not all(isinstance(v, dict) for v in ov.values()):
-        errors.append(f"overrides must map algorithm -> {{key: value}}, got {ov!r}")
-    res = d.get("resources", {})
+    if not isinstance(c.classifier_train, dict):
+        errors.append(f"classifier_train must be a mapping, got {c.classifier_train!r}")
+    errors += _check_overrides(c.overrides, c.algorithms)
+    res = c.resources
     if not isinstance(res, dict) or set(res) - {"num_cpus", "num_gpus"}:
         errors.append(f"resources takes num_cpus and num_gpus, got {res!r}")
     return errors
 
 
 def parse_config(d: Any, source: str = "<dict>") -> StudyConfig:
+    """A :class:`StudyConfig` from a mapping (a parsed YAML file); unknown and missing keys
+    and every bad value are named in one :class:`ConfigError` that names ``source``."""
+    import difflib
+
     if not isinstance(d, dict):
         raise ConfigError(f"{source}: a study config must be a mapping, got {type(d).__name__}")
-    errors = _check(d)
-    if errors:
-        raise ConfigError(f"{source}: invalid study config:\n  - " + "\n  - ".join(errors))
-    d = dict(d)
+    errors: list[str] = []
+    known = set(StudyConfig.__dataclass_fields__)
+    for k in d:
+        if k not in known:
+            close = difflib.get_close_matches(str(k), known, n=1)
+            errors.append(
+                f"unknown key {k!r}" + (f" (did you mean {close[0]!r}?)" if close else "")
+            )
+    for key in ("name", "tasks", "algorithms", "rewards", "seeds", "steps"):
+        if key not in d:
+            errors.append(f"missing key {key!r}")
+    kwargs = {k: v for k, v in d.items() if k in known}
     for key in ("tasks", "algorithms", "rewards", "seeds", "classifiers", "reward_classifiers"):
-        if key in d:
-            d[key] = tuple(d[key])
-    return StudyConfig(**d)
+        if isinstance(kwargs.get(key), list):
+            kwargs[key] = tuple(kwargs[key])
+    cfg = None
+    if not any(e.startswith("missing key") for e in errors):
+        try:
+            cfg = StudyConfig(**kwargs)
+        except ConfigError as exc:
+            errors += str(exc).split("\n  - ")[1:]
+    if errors or cfg is None:
+        raise ConfigError(f"{source}: invalid study config:\n  - " + "\n  - ".join(errors))
+    return cfg
 
 
 def load_config(name_or_path: str, overrides: dict[str, Any] | None = None) -> StudyConfig:

@@ -13,8 +13,10 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from visreward.agents.spec import RunSpec, write_json_atomic
+from visreward.agents.spec import RunSpec
 from visreward.errors import VisrewardError
+from visreward.io import ensure_dir, write_json_atomic
+from visreward.locks import FolderLock
 from visreward.provenance import provenance
 from visreward.rewards import get_reward
 from visreward.study.backends import make_backend, threads_per_worker
@@ -58,19 +60,54 @@ def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
     return specs
 
 
+def _demo_plan(cfg: StudyConfig, task: str) -> list[tuple[str, int, int, int, int, str]]:
+    """``(split, experts, seed, random, noisy, digest)`` of the task's two demo sets."""
+    from visreward.demos.collect import TEST_SEED, TRAIN_SEED
+    from visreward.tasks import get_task
+
+    rev = get_task(task).revision_tag
+    out = []
+    for split, n, seed, rnd, noisy in (
+        ("train", cfg.demos_train, TRAIN_SEED, cfg.demos_random, cfg.demos_noisy),
+        ("test", cfg.demos_test, TEST_SEED, 0, 0),
+    ):
+        out.append((split, n, seed, rnd, noisy,
+                    f"{task}:{split}:{n}:{seed}:random{rnd}:noisy{noisy}{rev}"))
+    return out
+
+
+def _demo_digests(cfg: StudyConfig, task: str) -> list[tuple[str, str]]:
+    return [(split, digest) for split, *_, digest in _demo_plan(cfg, task)]
+
+
+def _classifier_digest(cfg: StudyConfig, task: str, arch: str) -> str:
+    """The config hash a classifier of the study must carry (its training data's digest is
+    the one the demos stage gives, so this is known before that stage runs)."""
+    from visreward.classifiers import ARCHITECTURES
+
+    demos_digest = dict(_demo_digests(cfg, task))["train"]
+    arch_cfg = ARCHITECTURES.get(arch).to_dict()  # a change of widths retrains
+    return json.dumps([arch, arch_cfg, cfg.classifier_train, demos_digest], sort_keys=True)
+
+
+def _classifiers_to_train(cfg: StudyConfig, store: Store) -> list[tuple[str, str]]:
+    return [
+        (t, a)
+        for t in cfg.tasks
+        for a in cfg.classifiers
+        if not (store.matches(store.classifier(t, a), _classifier_digest(cfg, t, a))
+                and store.scores(t, a).exists())
+    ]
+
+
 def stage_demos(cfg: StudyConfig, store: Store) -> None:
-    from visreward.demos.collect import TEST_SEED, TRAIN_SEED, collect
+    from visreward.demos.collect import collect
     from visreward.demos.dataset import save_dataset
     from visreward.tasks import get_task
 
     for task in cfg.tasks:
-        for split, n, seed, rnd, noisy in (
-            ("train", cfg.demos_train, TRAIN_SEED, cfg.demos_random, cfg.demos_noisy),
-            ("test", cfg.demos_test, TEST_SEED, 0, 0),
-        ):
+        for split, n, seed, rnd, noisy, digest in _demo_plan(cfg, task):
             path = store.demos(task, split)
-            digest = (f"{task}:{split}:{n}:{seed}:random{rnd}:noisy{noisy}"
-                      f"{get_task(task).revision_tag}")
             if store.matches(path, digest):
                 _log(f"demos {task}/{split}: up to date, skipped")
                 continue
@@ -86,12 +123,7 @@ def stage_demos(cfg: StudyConfig, store: Store) -> None:
 
 def stage_classifiers(cfg: StudyConfig, store: Store) -> dict[str, dict[str, Any]]:
     """Train every architecture on every task, score it on the test demos (Table 2)."""
-    from visreward.classifiers import (
-        ARCHITECTURES,
-        SuccessClassifier,
-        evaluate_classifier,
-        train_classifier,
-    )
+    from visreward.classifiers import SuccessClassifier, evaluate_classifier, train_classifier
     from visreward.demos.dataset import load_dataset
 
     table: dict[str, dict[str, Any]] = {}
@@ -99,11 +131,7 @@ def stage_classifiers(cfg: StudyConfig, store: Store) -> dict[str, dict[str, Any
         train = test = None
         for arch in cfg.classifiers:
             path, scores = store.classifier(task, arch), store.scores(task, arch)
-            demos_digest = store.digest_of(store.demos(task, "train"))
-            arch_cfg = ARCHITECTURES.get(arch).to_dict()  # a change of widths retrains
-            train_digest = json.dumps(
-                [arch, arch_cfg, cfg.classifier_train, demos_digest], sort_keys=True
-            )
+            train_digest = _classifier_digest(cfg, task, arch)
             if store.matches(path, train_digest) and scores.exists():
                 _log(f"classifier {task}/{arch}: up to date, skipped")
                 table.setdefault(task, {})[arch] = json.loads(scores.read_text())
@@ -185,6 +213,54 @@ class Progress:
         )
 
 
+ACTIONS = {
+    "done": "keep (finished for this config)",
+    "extend": "continue (finished at fewer steps: resumes from its final checkpoint; its "
+    "old result is kept aside)",
+    "stale": "redo (made for another config: kept aside under superseded/, then rerun)",
+    "started": "resume (interrupted: continues from its last checkpoint)",
+    "failed": "retry (failed before)",
+    "queued": "run",
+}
+
+
+def plan(cfg: StudyConfig, store: Store) -> list[tuple[RunSpec, str, str]]:
+    """``(spec, state, digest)`` of every run of the grid, from the files alone (see
+    :meth:`Store.run_state`). A visual run whose classifier the classifier stage would
+    retrain counts as stale."""
+    retrain = {str(store.classifier(t, a)) for t, a in _classifiers_to_train(cfg, store)}
+    out = []
+    for s in run_specs(cfg, store):
+        st, digest = store.run_state(s, cfg.eval_episodes)
+        if s.classifier in retrain and st in ("done", "extend", "started"):
+            st = "stale"
+        out.append((s, st, digest))
+    return out
+
+
+def dry_run(cfg: StudyConfig, out: str | Path) -> str:
+    """What ``study run`` would do, changing nothing: stages to (re)make and, per run,
+    keep / continue / redo / resume / retry / run."""
+    store = Store(Path(out))
+    lines = [f"{cfg.name} -> {store.root} (dry run: nothing is changed)"]
+    for task in cfg.tasks:
+        for split, digest in _demo_digests(cfg, task):
+            path = store.demos(task, split)
+            lines.append(f"  demos {task}/{split}: "
+                         + ("up to date" if store.matches(path, digest) else "would be made"))
+    retrain = set(_classifiers_to_train(cfg, store))
+    for task in cfg.tasks:
+        for arch in cfg.classifiers:
+            lines.append(f"  classifier {task}/{arch}: "
+                         + ("would be trained" if (task, arch) in retrain else "up to date"))
+    counts: dict[str, int] = {}
+    for spec, st, _ in plan(cfg, store):
+        counts[st] = counts.get(st, 0) + 1
+        lines.append(f"  {st:8s} {spec.slug}: {ACTIONS[st]}")
+    lines.append("runs: " + ", ".join(f"{n} {st}" for st, n in counts.items()))
+    return "\n".join(lines)
+
+
 def run_study(
     cfg: StudyConfig,
     out: str | Path,
@@ -194,11 +270,22 @@ def run_study(
     address: str | None = None,
     ray_init: dict[str, Any] | None = None,
 ) -> Path:
-    """Run every stage of ``cfg`` into ``out``; raise :class:`StudyFailed` naming failures."""
-    store = Store(Path(out))
-    store.root.mkdir(parents=True, exist_ok=True)
+    """Run every stage of ``cfg`` into ``out``; raise :class:`StudyFailed` naming failures.
+
+    One ``study run`` at a time writes a study folder (a second one is refused, naming the
+    first). Nothing finished is deleted: a run made for another config is kept aside under
+    ``superseded/<date-time>/`` and rerun; one finished at fewer steps continues.
+    """
+    store = Store(ensure_dir(out, "study folder"))
     backend = backend or cfg.backend
     workers = workers or cfg.workers
+    # the backend first: a missing Ray fails before anything in the folder changes
+    be = make_backend(backend, workers, address, cfg.resources, cfg.max_retries, ray_init)
+    with FolderLock(store.root, "study folder"):
+        return _run_locked(cfg, store, be, backend, workers)
+
+
+def _run_locked(cfg: StudyConfig, store: Store, be: Any, backend: str, workers: int) -> Path:
     write_json_atomic(
         store.root / "study.json",
         {
@@ -216,17 +303,19 @@ def run_study(
     stage_demos(cfg, store)
     stage_classifiers(cfg, store)
 
-    specs = run_specs(cfg, store)
-    checked = {s.slug: store.run_state(s, cfg.eval_episodes) for s in specs}
-    states = {slug: st for slug, (st, _) in checked.items()}
-    digests = {slug: digest for slug, (_, digest) in checked.items()}
+    planned = plan(cfg, store)
+    specs = [s for s, _, _ in planned]
+    states = {s.slug: st for s, st, _ in planned}
+    digests = {s.slug: d for s, _, d in planned}
     todo = [s for s in specs if states[s.slug] != "done"]
+    stamp = time.strftime("%Y%m%d-%H%M%S")
     for s in todo:
-        if states[s.slug] == "stale":  # made for another config or classifier: start afresh
-            _log(f"{s.slug}: stored result is for another config; rerunning it")
-            import shutil
-
-            shutil.rmtree(store.run_dir(s.slug))
+        if states[s.slug] == "stale":
+            dest = store.set_aside(s.slug, stamp)
+            _log(f"{s.slug}: made for another config; kept aside in {dest}, rerunning it")
+        elif states[s.slug] == "extend":
+            dest = store.keep_result_aside(s.slug, stamp)
+            _log(f"{s.slug}: finished at fewer steps; continuing it (old result in {dest})")
     model = CostModel(cfg.eval_episodes, _results(store, ((s, states[s.slug]) for s in specs)))
     prog = Progress(len(specs), len(specs) - len(todo), workers, model, todo)
     if todo:
@@ -268,7 +357,6 @@ def run_study(
             _log(f"FAILED {slug}: {payload} | {prog.line()}")
 
     if items:
-        be = make_backend(backend, workers, address, cfg.resources, cfg.max_retries, ray_init)
         be.run(execute_run, items, on_event)
 
     from visreward.report import gather_results, write_report
@@ -298,16 +386,17 @@ def _stored_config(store: Store) -> StudyConfig:
 
 def _run_states(store: Store, cfg: StudyConfig) -> list[tuple[RunSpec, str]]:
     """``(spec, state)`` of every run of the study's grid (see :meth:`Store.run_state`)."""
-    return [(s, store.run_state(s, cfg.eval_episodes)[0]) for s in run_specs(cfg, store)]
+    return [(s, st) for s, st, _ in plan(cfg, store)]
 
 
 def _results(store: Store, states: Iterable[tuple[RunSpec, str]]) -> list[dict[str, Any]]:
     """The stored results of the finished runs among ``(spec, state)`` pairs."""
-    return [
-        json.loads((store.run_dir(s.slug) / "result.json").read_text())
-        for s, st in states
-        if st == "done"
-    ]
+    out = []
+    for s, st in states:
+        stored = store.stored_result(s.slug) if st == "done" else None
+        if stored is not None:
+            out.append(stored)
+    return out
 
 
 def current_results(out: str | Path, cfg: StudyConfig | None = None) -> list[Path]:
@@ -324,15 +413,16 @@ def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
     (costed by the speed of its finished runs; a started run counts in full)."""
     store = Store(Path(out))
     cfg = cfg or _stored_config(store)
-    counts = {"done": 0, "stale": 0, "started": 0, "failed": 0, "queued": 0}
+    counts = {"done": 0, "extend": 0, "stale": 0, "started": 0, "failed": 0, "queued": 0}
     lines = []
     pairs = _run_states(store, cfg)
     for spec, st in pairs:
         counts[st] += 1
-        if st in ("started", "failed", "stale"):
+        if st in ("started", "failed", "stale", "extend"):
             lines.append(f"  {st:8s} {spec.slug}")
     head = (
-        f"{cfg.name}: {counts['done']} done, {counts['stale']} stale, "
+        f"{cfg.name}: {counts['done']} done, {counts['extend']} to continue, "
+        f"{counts['stale']} stale, "
         f"{counts['started']} started (running or "
         f"interrupted), {counts['failed']} failed, {counts['queued']} queued "
         f"of {sum(counts.values())} runs"

@@ -9,6 +9,10 @@ Layout under the study folder::
                                        runs carry their classifier architecture
         result.json                    written last and atomically: the finished run
         failed.json                    the traceback of a failed attempt
+        .lock                          held by the process training the run
+    superseded/<date-time>/runs/...    runs made for an older config, kept aside (never
+                                       deleted) by the `study run` that replaced them
+    .lock                              held by the `study run` writing the folder
     results.csv                        all results in one table (the report reads it)
     report.md, tables/*.tex, curves.png
 """
@@ -16,12 +20,14 @@ Layout under the study folder::
 from __future__ import annotations
 
 import json
+import shutil
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from visreward.agents.spec import write_json_atomic
+from visreward.errors import StoreError
+from visreward.io import fsync_path, read_json, write_json_atomic, write_text_atomic
 
 
 @dataclass(frozen=True)
@@ -53,71 +59,171 @@ class Store:
 
     @staticmethod
     def stamp(path: Path, digest: str) -> None:
-        h = path.with_name(path.name + ".hash")
-        tmp = h.with_name(h.name + ".tmp")
-        tmp.write_text(digest)
-        tmp.replace(h)
+        write_text_atomic(path.with_name(path.name + ".hash"), digest)
 
     # -- runs ---------------------------------------------------------------------------
     def run_digest(
-        self, spec: Any, eval_episodes: int, *, classifier_as: str | None = None
+        self,
+        spec: Any,
+        eval_episodes: int,
+        *,
+        classifier_as: str | None = None,
+        resolved: bool = True,
     ) -> str:
-        """Hash of what a run's result depends on: its spec, the evaluation episodes and, for
-        visual runs, the config hash of the classifier that rewards it. The classifier
-        enters by its file name, not its path, so a study folder keeps its finished runs
-        when it moves or is named by another path (absolute, or from another directory).
-        ``classifier_as``: the path string to hash instead (results stored before this rule
-        hashed the path as given, see :meth:`run_state`)."""
+        """Hash of what a run's result depends on: its spec, the resolved hyperparameters
+        (the packaged YAML entry with the overrides applied, so an edit of a packaged
+        entry makes its runs stale), the evaluation episodes and, for visual runs, the
+        config hash of the classifier that rewards it. Package versions and the commit
+        are recorded in the result, not hashed, and so is ``checkpoint_every``: it sets
+        how often a run is saved, not what it learns.
+
+        The classifier enters by its file name, not its path, so a study folder keeps its
+        finished runs when it moves or is named by another path. ``classifier_as`` and
+        ``resolved=False`` give the digests of results stored before those rules (see
+        :meth:`accepts`)."""
         import hashlib
 
+        from visreward.agents.algos import hyperparams
         from visreward.tasks import get_task
 
         clf = self.digest_of(Path(spec.classifier)) if spec.classifier else ""
         ident = spec.identity()
+        if resolved:  # how often a run is saved does not change its result
+            ident.pop("checkpoint_every", None)
         if spec.classifier:
             ident["classifier"] = (
                 classifier_as if classifier_as is not None else Path(spec.classifier).name
             )
-        parts = [ident, eval_episodes, clf]
+        parts: list[Any] = [ident, eval_episodes, clf]
         rev = get_task(spec.task).revision_tag
         if rev:  # appended only for revised tasks: older hashes stay valid
             parts.append(rev)
+        if resolved:
+            parts.append({"hyperparams": hyperparams(spec.algo, spec.task, spec.overrides)})
         key = json.dumps(parts, sort_keys=True, default=str)
         return hashlib.sha256(key.encode()).hexdigest()[:16]
 
+    def accepts(self, stored: dict[str, Any], spec: Any, eval_episodes: int) -> bool:
+        """Whether a stored result is ``spec``'s at ``eval_episodes``. Results written
+        before the digest covered the resolved hyperparameters (or when it hashed the
+        classifier's path as then given) count when their digest checks out under the
+        old rule and the hyperparameters their ``config.json`` recorded are today's."""
+        from visreward.agents.algos import hyperparams
+
+        digest = stored.get("digest")
+        if digest == self.run_digest(spec, eval_episodes):
+            return True
+        legacy = {self.run_digest(spec, eval_episodes, resolved=False)}
+        path = str((stored.get("spec") or {}).get("classifier") or "")
+        if spec.classifier and Path(path).name == Path(spec.classifier).name:
+            legacy.add(self.run_digest(spec, eval_episodes, classifier_as=path, resolved=False))
+        if digest not in legacy:
+            return False
+        cfg = self.run_dir(spec.slug) / "config.json"
+        try:
+            recorded = read_json(cfg).get("hyperparams")
+        except (OSError, StoreError):
+            return False
+        today = hyperparams(spec.algo, spec.task, spec.overrides)
+        return bool(recorded == json.loads(json.dumps(today, default=str)))
+
+    def stored_result(self, slug: str) -> dict[str, Any] | None:
+        """The run's ``result.json``, or ``None`` when it has none or it is damaged."""
+        try:
+            d = read_json(self.run_dir(slug) / "result.json")
+        except (OSError, StoreError):
+            return None
+        return d if isinstance(d, dict) else None
+
     def run_state(self, spec: Any, eval_episodes: int) -> tuple[str, str]:
-        """``(state, digest)`` of ``spec``'s run (see :meth:`state`). A visual result stored
-        with the old digest, which hashed the classifier's path as then given, counts as
-        done when that digest checks out against its own stored path and everything else
-        (the spec, the episodes, the classifier's config hash) matches."""
+        """``(state, digest)`` of ``spec``'s run. States:
+
+        * ``done``: its result is for this spec (see :meth:`accepts`);
+        * ``extend``: its result is for this spec at a smaller ``steps``: the run
+          continues from its final checkpoint, its old result kept aside;
+        * ``stale``: it holds a result, or an unfinished run, made for another config:
+          kept aside under ``superseded/``, and the run starts afresh;
+        * ``failed``, ``started`` (files but no result: running or interrupted; a damaged
+          ``result.json`` counts here), ``queued``.
+        """
+        from dataclasses import replace
+
         digest = self.run_digest(spec, eval_episodes)
-        st = self.state(spec.slug, digest)
-        if st == "stale" and spec.classifier:
-            stored = json.loads((self.run_dir(spec.slug) / "result.json").read_text())
-            path = str((stored.get("spec") or {}).get("classifier") or "")
-            if Path(path).name == Path(spec.classifier).name and stored.get(
-                "digest"
-            ) == self.run_digest(spec, eval_episodes, classifier_as=path):
-                st = "done"
-        return st, digest
+        d = self.run_dir(spec.slug)
+        stored = self.stored_result(spec.slug)
+        if stored is not None:
+            if self.accepts(stored, spec, eval_episodes):
+                return "done", digest
+            old_steps = int((stored.get("spec") or {}).get("steps") or 0)
+            if 0 < old_steps < spec.steps and self.accepts(
+                stored, replace(spec, steps=old_steps), eval_episodes
+            ) and (d / "checkpoints").is_dir():
+                return "extend", digest
+            return "stale", digest
+        if (d / "failed.json").exists():
+            return "failed", digest
+        if d.exists() and any(p.name != ".lock" for p in d.iterdir()):
+            return ("started" if self._same_unfinished(spec, d) else "stale"), digest
+        return "queued", digest
+
+    @staticmethod
+    def _same_unfinished(spec: Any, d: Path) -> bool:
+        """Whether an unfinished run folder was started for ``spec`` (up to its steps), with
+        today's hyperparameters; a folder without ``config.json`` yet counts as the same."""
+        from visreward.agents.algos import hyperparams
+        from visreward.agents.train import same_spec
+
+        try:
+            cfg = read_json(d / "config.json")
+        except FileNotFoundError:
+            return True
+        except (OSError, StoreError):
+            return False
+        today = json.loads(json.dumps(hyperparams(spec.algo, spec.task, spec.overrides),
+                                      default=str))
+        return same_spec(cfg.get("spec") or {}, spec) and cfg.get("hyperparams") == today
 
     def state(self, slug: str, digest: str | None = None) -> str:
-        """'done', 'stale' (done, but for another config), 'failed', 'started' (files but no
-        result: running or interrupted) or 'queued'."""
+        """'done' (or 'stale' when ``digest`` is given and differs), 'failed', 'started'
+        or 'queued', from the files alone."""
         d = self.run_dir(slug)
-        if (d / "result.json").exists():
-            if digest is None:
-                return "done"
-            return (
-                "done"
-                if json.loads((d / "result.json").read_text()).get("digest") == digest
-                else "stale"
-            )
+        stored = self.stored_result(slug)
+        if stored is not None:
+            return "done" if digest is None or stored.get("digest") == digest else "stale"
         if (d / "failed.json").exists():
             return "failed"
-        if d.exists() and any(d.iterdir()):
+        if d.exists() and any(p.name != ".lock" for p in d.iterdir()):
             return "started"
         return "queued"
+
+    # -- keeping old work aside ---------------------------------------------------------
+    def aside_dir(self, stamp: str) -> Path:
+        """Where this invocation keeps superseded work: ``superseded/<stamp>/``."""
+        return self.root / "superseded" / stamp
+
+    def set_aside(self, slug: str, stamp: str) -> Path:
+        """Move run ``slug``'s folder to ``superseded/<stamp>/runs/<slug>`` (nothing is
+        deleted); the run then starts afresh."""
+        src, dest = self.run_dir(slug), self.aside_dir(stamp) / "runs" / slug
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        src.rename(dest)
+        fsync_path(dest.parent)
+        fsync_path(src.parent)
+        return dest
+
+    def keep_result_aside(self, slug: str, stamp: str) -> Path:
+        """Copy a finished run's result files to ``superseded/<stamp>/runs/<slug>`` and
+        remove its ``result.json``, so the run continues from its final checkpoint."""
+        src, dest = self.run_dir(slug), self.aside_dir(stamp) / "runs" / slug
+        dest.mkdir(parents=True, exist_ok=True)
+        for name in ("result.json", "eval.json", "train.json", "config.json", "curve.csv",
+                     "health.csv", "model.zip"):
+            if (src / name).exists():
+                shutil.copy2(src / name, dest / name)
+        fsync_path(dest)
+        (src / "result.json").unlink()
+        fsync_path(src)
+        return dest
 
     def record_failure(self, slug: str, exc: BaseException) -> None:
         d = self.run_dir(slug)

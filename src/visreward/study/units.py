@@ -3,15 +3,22 @@
 from __future__ import annotations
 
 import os
+import time
 from pathlib import Path
 from typing import Any
+
+LOCK_WAIT_S = 24 * 3600.0
+"""How long a unit waits for its run folder's lock: a Ray retry on a node whose first
+attempt is still alive waits for it, then finds its result, instead of training beside it."""
 
 
 def execute_run(item: dict[str, Any]) -> dict[str, Any]:
     """Train (resuming from any checkpoint), evaluate and write ``result.json`` last.
 
-    ``item``: ``spec`` (RunSpec dict), ``run_dir``, ``eval_episodes``, ``torch_threads``.
-    A run whose ``result.json`` exists is returned as is, so no finished run is redone.
+    ``item``: ``spec`` (RunSpec dict), ``run_dir``, ``root``, ``eval_episodes``,
+    ``torch_threads``, ``digest``. The run folder is locked for the whole unit. A run whose
+    ``result.json`` exists (and is sound) is returned as is, so no finished run is redone;
+    a damaged one (e.g. zero bytes after a power loss) is kept aside and the run resumed.
     """
     threads = int(item.get("torch_threads") or 1)
     os.environ.setdefault("OMP_NUM_THREADS", str(threads))
@@ -19,33 +26,38 @@ def execute_run(item: dict[str, Any]) -> dict[str, Any]:
 
     torch.set_num_threads(threads)
     from visreward.agents.evaluate import evaluate_run
-    from visreward.agents.spec import RunSpec, write_json_atomic
+    from visreward.agents.spec import RunSpec
     from visreward.agents.train import train_run
+    from visreward.errors import StoreError
+    from visreward.io import read_json, write_json_atomic
+    from visreward.locks import FolderLock
 
     run_dir = Path(item["run_dir"])
-    done = run_dir / "result.json"
-    if done.exists():
-        import json
-
-        return dict(json.loads(done.read_text()))
     spec = RunSpec.from_dict(item["spec"])
-    (run_dir / "failed.json").unlink(missing_ok=True)
-    try:
-        train = train_run(spec, run_dir, resume=True)
-        ev = evaluate_run(run_dir, int(item["eval_episodes"]), progress=False)
-    except Exception as exc:
-        from visreward.study.store import Store
+    with FolderLock(run_dir, "run folder", wait=float(item.get("lock_wait", LOCK_WAIT_S))):
+        done = run_dir / "result.json"
+        if done.exists():
+            try:
+                return dict(read_json(done))
+            except StoreError:
+                done.rename(run_dir / f"result.json.damaged-{time.strftime('%Y%m%d-%H%M%S')}")
+        (run_dir / "failed.json").unlink(missing_ok=True)
+        try:
+            train = train_run(spec, run_dir, resume=True)
+            ev = evaluate_run(run_dir, int(item["eval_episodes"]), progress=False)
+        except Exception as exc:
+            from visreward.study.store import Store
 
-        Store(Path(item["root"])).record_failure(spec.slug, exc)
-        raise
-    result = {
-        "spec": spec.to_dict(),
-        "slug": spec.slug,
-        "train": train,
-        "eval": {k: v for k, v in ev.items() if k not in ("versions", "git_commit")},
-        "versions": ev["versions"],
-        "digest": item.get("digest", ""),
-        "git_commit": ev["git_commit"],
-    }
-    write_json_atomic(done, result)
-    return result
+            Store(Path(item["root"])).record_failure(spec.slug, exc)
+            raise
+        result = {
+            "spec": spec.to_dict(),
+            "slug": spec.slug,
+            "train": train,
+            "eval": {k: v for k, v in ev.items() if k not in ("versions", "git_commit")},
+            "versions": ev["versions"],
+            "digest": item.get("digest", ""),
+            "git_commit": ev["git_commit"],
+        }
+        write_json_atomic(done, result)
+        return result

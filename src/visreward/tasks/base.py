@@ -20,6 +20,7 @@ from typing import Any, Protocol
 import gymnasium as gym
 import numpy as np
 
+from visreward.errors import ConfigError
 from visreward.tasks.camera import IMAGE_SIZE, CameraSpec
 
 EPISODE_STEPS = 100
@@ -95,7 +96,7 @@ class Task:
 
     def __post_init__(self) -> None:
         if not self.threshold > 0:
-            raise ValueError(f"task {self.name!r}: threshold must be > 0, got {self.threshold}")
+            raise ConfigError(f"task {self.name!r}: threshold must be > 0, got {self.threshold}")
         if self.episode_steps < SUCCESS_WINDOW:
             raise ValueError(
                 f"task {self.name!r}: episode_steps must be >= {SUCCESS_WINDOW}, "

@@ -1,0 +1,174 @@
+"""Resumable checkpoints: model, replay buffer and state written and checked as one unit.
+
+Layout of a run's ``checkpoints/`` folder::
+
+    step-000010000/    one checkpoint: the step count is its name
+        model.zip          the SB3 model
+        replay_buffer.pkl  off-policy runs
+        state.json         step, wall time, size and SHA-256 of each file above
+    step-000020000/    the newest; the last KEEP checkpoints are kept
+    damaged/           checkpoints that failed their check on resume (kept for a look)
+
+A checkpoint is written into a temporary folder, its files fsynced, and the folder renamed
+into place as a whole (:func:`visreward.io.atomic_dir`), so a kill at any moment leaves
+either the whole checkpoint or none of it. On resume :func:`load_latest` checks each
+checkpoint, newest first (the files' hashes, the model's and the buffer's step counts
+against the state's), moves a damaged one aside and falls back to the older one.
+Checkpoints of the layout before this one (``model.zip`` and ``state.json`` directly in
+``checkpoints/``) are read as the oldest candidate.
+
+Loading a checkpoint unpickles it (SB3's format): load only run folders you trust.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from visreward.io import atomic_dir, fsync_path
+
+KEEP = 2
+"""How many checkpoints a run keeps (the newest and the one before it)."""
+FORMAT = 2
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with path.open("rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def step_dir(folder: Path, step: int) -> Path:
+    return folder / f"step-{int(step):09d}"
+
+
+def save_checkpoint(model: Any, folder: Path, extra: dict[str, Any] | None = None) -> Path:
+    """Write ``model`` (and its replay buffer) at its step as one checkpoint unit; keep the
+    newest :data:`KEEP`. ``extra`` goes into ``state.json`` (e.g. the wall time so far)."""
+    step = int(model.num_timesteps)
+    target = step_dir(folder, step)
+    staging = target.with_name(target.name + ".new")
+    shutil.rmtree(staging, ignore_errors=True)  # left by a kill during a replacement
+    dest = staging if target.exists() else target
+    with atomic_dir(dest) as tmp:
+        model.save(tmp / "model.zip")
+        rb = getattr(model, "replay_buffer", None)
+        if rb is not None:
+            model.save_replay_buffer(tmp / "replay_buffer.pkl")
+        files = {
+            p.name: {"size": p.stat().st_size, "sha256": _sha256(p)}
+            for p in sorted(tmp.iterdir())
+        }
+        state = {
+            "format": FORMAT,
+            "num_timesteps": step,
+            "buffer_size": int(rb.size()) if rb is not None else None,
+            "files": files,
+            "saved": time.strftime("%Y-%m-%d %H:%M:%S"),
+            **(extra or {}),
+        }
+        (tmp / "state.json").write_text(json.dumps(state, indent=2))
+    if dest is staging:  # the same step again (e.g. after falling back): replace it
+        old = target.with_name(target.name + ".old.tmp")
+        shutil.rmtree(old, ignore_errors=True)
+        target.rename(old)
+        staging.rename(target)
+        shutil.rmtree(old, ignore_errors=True)
+    fsync_path(folder)
+    for stale in [c for c in checkpoints(folder) if not c.legacy][KEEP:]:
+        shutil.rmtree(stale.path, ignore_errors=True)
+    for legacy in ("model.zip", "replay_buffer.pkl", "state.json", "wall.json"):
+        (folder / legacy).unlink(missing_ok=True)  # superseded by a checkpoint unit
+    return target
+
+
+@dataclass(frozen=True)
+class CheckpointRef:
+    path: Path
+    step: int
+    legacy: bool = False
+
+    @property
+    def model(self) -> Path:
+        return self.path / "model.zip"
+
+    @property
+    def buffer(self) -> Path:
+        return self.path / "replay_buffer.pkl"
+
+    def state(self) -> dict[str, Any]:
+        d = json.loads((self.path / "state.json").read_text())
+        if not isinstance(d, dict):
+            raise ValueError("state.json is not an object")
+        if self.legacy and (self.path / "wall.json").exists():
+            d.setdefault("wall_s", json.loads((self.path / "wall.json").read_text())["wall_s"])
+        return d
+
+
+def checkpoints(folder: Path) -> list[CheckpointRef]:
+    """The checkpoints in ``folder``, newest first (a legacy flat one last)."""
+    out = []
+    if folder.is_dir():
+        for p in folder.glob("step-*"):
+            tail = p.name[len("step-"):]
+            if p.is_dir() and tail.isdigit():
+                out.append(CheckpointRef(p, int(tail)))
+    out.sort(key=lambda c: c.step, reverse=True)
+    if (folder / "state.json").exists() and (folder / "model.zip").exists():
+        try:
+            step = int(json.loads((folder / "state.json").read_text())["num_timesteps"])
+        except (ValueError, KeyError, TypeError):
+            step = -1
+        out.append(CheckpointRef(folder, step, legacy=True))
+    return out
+
+
+def check(ref: CheckpointRef) -> dict[str, Any]:
+    """The state of ``ref`` when its files are whole and belong to its step; else
+    ``ValueError`` saying what is wrong."""
+    try:
+        state = ref.state()
+    except (OSError, ValueError, KeyError) as exc:
+        raise ValueError(f"state.json unreadable ({exc})") from None
+    if int(state.get("num_timesteps", -1)) != ref.step:
+        raise ValueError(f"state.json is for step {state.get('num_timesteps')}, not {ref.step}")
+    for name, meta in (state.get("files") or {}).items():
+        p = ref.path / name
+        if not p.exists():
+            raise ValueError(f"{name} is missing")
+        if p.stat().st_size != meta["size"] or _sha256(p) != meta["sha256"]:
+            raise ValueError(f"{name} does not match its recorded size and hash")
+    return state
+
+
+def load_latest(folder: Path, load: Any, log: Any = print) -> tuple[Any, dict[str, Any]] | None:
+    """The newest checkpoint of ``folder`` that checks out, loaded by ``load(ref)`` (which
+    returns the model, its buffer loaded); ``None`` when there is none. A damaged
+    checkpoint is moved to ``damaged/`` and the next older one is tried."""
+    for ref in checkpoints(folder):
+        try:
+            state = check(ref)
+            model = load(ref)
+            if int(model.num_timesteps) != ref.step:
+                raise ValueError(f"model.zip is at step {model.num_timesteps}, not {ref.step}")
+            want = state.get("buffer_size")
+            rb = getattr(model, "replay_buffer", None)
+            if want is not None and (rb is None or int(rb.size()) != int(want)):
+                got = None if rb is None else int(rb.size())
+                raise ValueError(f"replay buffer holds {got} transitions, not {want}")
+        except Exception as exc:
+            log(f"checkpoint {ref.path} is damaged ({exc}); falling back to an older one")
+            if not ref.legacy:
+                dest = folder / "damaged" / f"{ref.path.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                ref.path.rename(dest)
+            continue
+        return model, state
+    return None
