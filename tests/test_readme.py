@@ -1,0 +1,237 @@
+"""The README cannot drift from the code: every ``visreward`` command in its ```bash blocks
+runs here, in order, through the installed entry point, at tiny budgets.
+
+The commands share one working folder, so a later command finds what an earlier one wrote
+(demos -> classifier -> agent -> evaluation, and the ``quick`` study's classifier that the
+agent examples read). Only budgets are rewritten (steps, episodes, epochs, evaluation and
+checkpoint intervals, network and batch sizes); every other word runs as the README has it.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+MIN_COMMANDS = 10  # the README held 10 visreward commands when this test was written
+TIMEOUT_S = 600
+TAIL = 4000
+
+# Tiny hyperparameters per algorithm; a key the README's command sets itself is kept as written.
+OFF_POLICY = {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000,
+              "policy_kwargs": {"net_arch": [16]}}
+TINY_HYPERPARAMS: dict[str, dict[str, Any]] = {
+    "sac": OFF_POLICY, "td3": OFF_POLICY, "ddpg": OFF_POLICY,
+    "ppo": {"n_envs": 1, "n_steps": 64, "batch_size": 32, "n_epochs": 1,
+            "policy_kwargs": {"net_arch": [16]}},
+}
+EVAL_EVERY = 100  # train: --eval-every / --checkpoint-every; study: curve_every, ...
+DEMO_EPISODES = 2  # demos collect, demos_train / demos_test: a classifier holds one out
+TEST_EPISODES = 1  # evaluate, study eval_episodes
+
+
+def tiny_steps(n: int) -> int:
+    """A 200th of the README's budget, at least 100 steps: proportions are kept, so a
+    ``--resume`` to a larger budget still trains on from the checkpoint."""
+    return max(EVAL_EVERY, n // 200)
+
+
+# -- finding the commands -------------------------------------------------------------------
+def readme_commands(text: str) -> list[list[str]]:
+    """The argument lists (after ``visreward``) of every visreward command in the ```bash
+    blocks of ``text``, in order. ``\\`` continuations are joined, ``# comments`` dropped, and
+    of ``a && b`` only the last command counts (``bash scripts/setup.sh && visreward ...``)."""
+    commands: list[list[str]] = []
+    for block in re.findall(r"^```bash[ \t]*\n(.*?)^```", text, re.M | re.S):
+        for line in re.sub(r"\\\n", " ", block).splitlines():
+            words = shlex.split(line, comments=True)
+            while "&&" in words:
+                words = words[words.index("&&") + 1:]
+            if words and Path(words[0]).name == "visreward":
+                commands.append(words[1:])
+    return commands
+
+
+def yaml_flow(value: Any) -> str:
+    """``value`` as one-line YAML, the form of the CLI's key=value overrides."""
+    import yaml
+
+    text = yaml.safe_dump(value, default_flow_style=True, width=10**6).strip()
+    return text.removesuffix("...").strip()  # a scalar's document end marker
+
+
+# -- rewriting budgets ----------------------------------------------------------------------
+def _set_option(args: list[str], flag: str, new: Callable[[str], str],
+                default: str | None = None) -> list[str]:
+    """Replace the value of ``flag`` (``--flag V`` or ``--flag=V``) by ``new(V)``; when it is
+    absent and ``default`` is given, add ``flag default`` right after the subcommand."""
+    out = list(args)
+    for i, word in enumerate(out):
+        if word == flag and i + 1 < len(out):
+            out[i + 1] = new(out[i + 1])
+            return out
+        if word.startswith(flag + "="):
+            out[i] = f"{flag}={new(word.split('=', 1)[1])}"
+            return out
+    if default is not None:
+        out[1:1] = [flag, default]  # options go before any positional key=value
+    return out
+
+
+def _add_key_values(args: list[str], items: dict[str, Any], flags: set[str]) -> list[str]:
+    """Add ``key=value`` positionals for the keys the command does not set, right after its
+    own (argparse takes one run of them), or at the end. ``flags`` take no value."""
+    last, given = None, set()
+    for i, word in enumerate(args):
+        prev = args[i - 1] if i else ""
+        if re.match(r"^\w+=", word) and (not prev.startswith("-") or prev in flags):
+            last = i
+            given.add(word.split("=", 1)[0])
+    extra = [f"{k}={yaml_flow(v) if isinstance(v, dict | list) else v}"
+             for k, v in items.items() if k not in given]
+    at = len(args) if last is None else last + 1
+    return [*args[:at], *extra, *args[at:]]
+
+
+def _study_overrides(config: str, cwd: Path) -> list[str]:
+    """``--override``s that shrink the study ``config`` (a preset or a YAML file) to a few
+    seconds per run while keeping its grid and its reward classifiers (whose checkpoints the
+    README's ``train --classifier studies/...`` reads)."""
+    from visreward.study import load_config
+
+    path = cwd / config
+    cfg = load_config(str(path) if path.is_file() else config)
+    algo_overrides = {a: {**cfg.overrides.get(a, {}), **TINY_HYPERPARAMS.get(a, {})}
+                      for a in cfg.algorithms}
+    tiny = {
+        "classifiers": list(cfg.reward_classifiers),  # the ones the runs (and README) read
+        "steps": {t: tiny_steps(n) for t, n in cfg.steps.items()},
+        "eval_episodes": TEST_EPISODES, "curve_every": EVAL_EVERY, "curve_episodes": 1,
+        "checkpoint_every": EVAL_EVERY, "demos_train": DEMO_EPISODES,
+        "demos_test": DEMO_EPISODES,
+        "demos_random": min(cfg.demos_random, 1), "demos_noisy": min(cfg.demos_noisy, 1),
+        "classifier_train": {**cfg.classifier_train, "epochs": 1},
+        "overrides": algo_overrides,
+    }
+    current = cfg.to_dict()
+    out: list[str] = []
+    for key, value in tiny.items():
+        if value != current[key]:
+            out += ["--override", f"{key}={yaml_flow(value)}"]
+    return out
+
+
+def tiny(args: list[str], cwd: Path) -> list[str]:
+    """``args`` with its budgets made tiny; nothing else changes."""
+    cmd = tuple(args[:2])
+    if args[:1] == ["train"]:
+        steps = lambda v: str(tiny_steps(int(v)))  # noqa: E731
+        args = _set_option(args, "--steps", steps)
+        args = _set_option(args, "--eval-every", lambda v: str(EVAL_EVERY), str(EVAL_EVERY))
+        args = _set_option(args, "--eval-episodes", lambda v: "1", "1")
+        args = _set_option(args, "--checkpoint-every", lambda v: str(EVAL_EVERY),
+                           str(EVAL_EVERY))
+        algo = args[args.index("--algo") + 1] if "--algo" in args else ""
+        return _add_key_values(args, TINY_HYPERPARAMS.get(algo, {}), {"--resume", "--quiet"})
+    if args[:1] == ["evaluate"]:
+        n = str(TEST_EPISODES)
+        return _set_option(args, "--episodes", lambda v: n, n)
+    if cmd == ("demos", "collect"):
+        n = str(DEMO_EPISODES)
+        sub = _set_option(args[1:], "--episodes", lambda v: n, n)
+        for flag in ("--random", "--noisy"):
+            sub = _set_option(sub, flag, lambda v: str(min(int(v), 1)))
+        return ["demos", *sub]
+    if cmd == ("classifier", "train"):
+        return ["classifier", *_add_key_values(args[1:], {"epochs": 1}, set())]
+    if cmd == ("study", "run") and len(args) > 2:
+        return [*args, *_study_overrides(args[2], cwd)]
+    return args
+
+
+# -- running them ---------------------------------------------------------------------------
+COMMANDS = readme_commands(README.read_text())
+FAILED: list[str] = []
+
+
+def _id(i: int, args: list[str]) -> str:
+    words = [w for w in args if not w.startswith("-")][:2]
+    return f"{i:02d}-" + "-".join(re.sub(r"\W+", "", w) for w in words)
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return tmp_path_factory.mktemp("readme")
+
+
+def test_readme_commands_found() -> None:
+    assert len(COMMANDS) >= MIN_COMMANDS, (
+        f"found {len(COMMANDS)} visreward commands in {README}'s bash blocks, expected at "
+        f"least {MIN_COMMANDS}: {COMMANDS}")
+    runs = [c[:2] for c in COMMANDS]
+    for stage in (["study", "run"], ["demos", "collect"], ["classifier", "train"]):
+        assert stage in runs, f"no `visreward {' '.join(stage)}` among {runs}"
+    for first in ("train", "evaluate"):
+        assert any(c[:1] == [first] for c in COMMANDS), f"no `visreward {first}` in {runs}"
+
+
+def test_parser_and_rewriting(tmp_path: Path) -> None:
+    text = "\n".join([
+        "```bash", "bash scripts/setup.sh && .venv/bin/visreward study run quick",
+        "bash scripts/setup.sh && bash scripts/test.sh",
+        ".venv/bin/visreward demos show d.h5   # -> d.png",
+        "visreward train --task pendulum --algo sac \\",
+        '    --steps 20000 --out r lr=1 "policy_kwargs={net_arch: [64]}" --resume',
+        "```", "```python", "visreward.tasks", "```",
+        "```bash", ".venv/bin/visreward evaluate r", "```"])
+    cmds = readme_commands(text)
+    assert cmds == [
+        ["study", "run", "quick"], ["demos", "show", "d.h5"],
+        ["train", "--task", "pendulum", "--algo", "sac", "--steps", "20000", "--out", "r",
+         "lr=1", "policy_kwargs={net_arch: [64]}", "--resume"],
+        ["evaluate", "r"]]
+    t = tiny(cmds[2], tmp_path)
+    assert t[t.index("--steps") + 1] == "100" and t[-1] == "--resume"
+    assert "policy_kwargs={net_arch: [64]}" in t and "learning_starts=50" in t
+    assert not any(w.startswith("policy_kwargs={net_arch: [16]") for w in t)
+    assert tiny(cmds[3], tmp_path) == ["evaluate", "--episodes", "1", "r"]
+    assert tiny(cmds[1], tmp_path) == cmds[1]
+
+
+@pytest.mark.parametrize("i", range(len(COMMANDS)),
+                         ids=[_id(i, c) for i, c in enumerate(COMMANDS)])
+def test_readme_command(i: int, workdir: Path) -> None:
+    exe = Path(sys.executable).parent / "visreward"
+    if not exe.exists():
+        pytest.fail(f"no installed entry point at {exe}; run `pip install -e .`")
+    readme_cmd = "visreward " + shlex.join(COMMANDS[i])
+    args = tiny(COMMANDS[i], workdir)
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    env.setdefault("MUJOCO_GL", "egl")
+    t0 = time.perf_counter()
+    try:
+        proc = subprocess.run([str(exe), *args], cwd=workdir, env=env, capture_output=True,
+                              text=True, timeout=TIMEOUT_S)
+    except subprocess.TimeoutExpired as exc:
+        FAILED.append(readme_cmd)
+        pytest.fail(f"README command timed out after {TIMEOUT_S} s: {readme_cmd}\n"
+                    f"ran: {shlex.join(args)}\nstderr tail:\n{str(exc.stderr)[-TAIL:]}")
+    print(f"{readme_cmd}\nran as: visreward {shlex.join(args)}\n"
+          f"rc {proc.returncode} in {time.perf_counter() - t0:.1f} s")
+    if proc.returncode != 0:
+        earlier = f"\nearlier README commands that failed: {FAILED}" if FAILED else ""
+        FAILED.append(readme_cmd)
+        pytest.fail(
+            f"README command failed (rc {proc.returncode}): {readme_cmd}\n"
+            f"ran as (tiny budgets, cwd {workdir}): visreward {shlex.join(args)}{earlier}\n"
+            f"--- stdout tail ---\n{proc.stdout[-TAIL:]}\n"
+            f"--- stderr tail ---\n{proc.stderr[-TAIL:]}", pytrace=False)
