@@ -4,9 +4,11 @@
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from stable_baselines3 import SAC
 
 from visreward.agents import RunSpec
 from visreward.agents.evaluate import evaluate_run
+from visreward.agents.spec import TEST_EPISODE_SEED, env_factory
 from visreward.agents.train import train_run
 from visreward.classifiers import ArchConfig, SuccessClassifier, train_classifier
 from visreward.demos.collect import collect
@@ -40,15 +42,46 @@ def test_visual_train_and_evaluate(tmp_path, clf_path, algo, reward):
     assert health["tp"] + health["fp"] + health["fn"] + health["tn"] >= 200
     assert 0.0 <= health["agreement"] <= 1.0
     ev = evaluate_run(tmp_path / "run", episodes=1, progress=False)
-    assert set(ev["mean_return"]) == {"dense", "sparse", "visual-dense", "visual-sparse"}
+    # the tiny T-CNN has a progress head, so the progress reward is scored too
+    assert set(ev["mean_return"]) == {"dense", "sparse", "visual-dense", "visual-sparse",
+                                      "visual-progress"}
     assert ev["test_ms_per_step"] > 0
 
 
 def test_visual_progress_reward(tmp_path, clf_path):
+    """A visual-progress run trains, and its test returns (its own, and the success-head
+    rewards') equal those computed independently from the classifier on re-rendered frames."""
     spec = RunSpec(task="pendulum", algo="sac", reward="visual-progress", seed=0, steps=120,
                    classifier=clf_path, overrides=TINY["sac"], eval_every=60, eval_episodes=1,
                    checkpoint_every=60)
     assert train_run(spec, tmp_path / "run")["steps"] == 120
+    episodes = 2
+    ev = evaluate_run(tmp_path / "run", episodes=episodes, progress=False)
+    clf = SuccessClassifier.load(clf_path)
+    model = SAC.load(tmp_path / "run" / "model.zip", device="cpu")
+    env = env_factory(spec)()  # TaskEnv with a visual reward: each step's frame in info
+    want: dict[str, list[float]] = {"visual-progress": [], "visual-dense": [],
+                                    "visual-sparse": [], "from-success-head": []}
+    for i in range(episodes):
+        obs, _ = env.reset(seed=TEST_EPISODE_SEED + i)
+        frames, done = [], False
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, _, term, trunc, info = env.step(action)
+            frames.append(info["frame"])
+            done = term or trunc
+        x = np.stack(frames)
+        prog, p = clf.predict_progress(x), clf.predict(x)
+        want["visual-progress"].append(float((np.clip(prog, 0, 1) - 1).sum()))
+        want["visual-dense"].append(float((2 * p - 1).sum()))
+        want["visual-sparse"].append(float(np.where(p >= clf.threshold, 0, -1).sum()))
+        want["from-success-head"].append(float((p - 1).sum()))
+    env.close()
+    got = ev["mean_return"]
+    for name in ("visual-progress", "visual-dense", "visual-sparse"):
+        assert got[name] == pytest.approx(np.mean(want[name]), abs=1e-3), name
+    # the test can tell the heads apart: the success head would give another return
+    assert abs(got["visual-progress"] - np.mean(want["from-success-head"])) > 0.1
 
 
 def test_visual_wrapper_rewards_and_checker(clf_path):
@@ -63,7 +96,7 @@ def test_visual_wrapper_rewards_and_checker(clf_path):
     sparse = VisualReward(TaskEnv(task.make_env(), task, "visual-sparse"), clf, "visual-sparse")
     sparse.reset(seed=0)
     _, r, _, _, info = sparse.step(np.zeros(1, dtype=np.float32))
-    assert r == (0.0 if info["success_prob"] >= 0.5 else -1.0)
+    assert r == (0.0 if info["success_prob"] >= clf.threshold else -1.0)
 
 
 def test_vec_wrapper_scores_all_envs_in_one_forward(clf_path):
@@ -73,13 +106,13 @@ def test_vec_wrapper_scores_all_envs_in_one_forward(clf_path):
 
     clf = SuccessClassifier.load(clf_path)
     calls = []
-    original = clf.predict
+    original = clf.predict_heads
 
     def counting(frames):
         calls.append(len(frames))
         return original(frames)
 
-    clf.predict = counting  # type: ignore[method-assign]
+    clf.predict_heads = counting  # type: ignore[method-assign]
     task = get_task("pendulum")
     venv = VecVisualReward(DummyVecEnv([lambda: TaskEnv(task.make_env(), task, "visual-dense")
                                         for _ in range(3)]), clf, "visual-dense")

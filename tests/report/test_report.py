@@ -7,6 +7,8 @@ from scipy import stats
 
 from visreward.report import gather_results, write_report
 from visreward.report.stats import reward_tests
+from visreward.report.tables import visual_mask
+from visreward.rewards import get_reward
 
 TASKS = ("pendulum", "reacher")
 ALGOS = ("ddpg", "td3", "sac", "ppo")
@@ -30,7 +32,7 @@ def store(tmp_path):
                     d = tmp_path / "runs" / t / a / r / f"seed{s}"
                     d.mkdir(parents=True)
                     sr = known_success(t, a, r, s)
-                    visual = r.startswith("visual")
+                    visual = get_reward(r).visual
                     (d / "result.json").write_text(json.dumps({
                         "spec": {"task": t, "algo": a, "reward": r, "seed": s, "steps": 1000,
                                  "classifier": f"x/{t}-tcnn.pt" if visual else None},
@@ -131,7 +133,7 @@ def test_cnn_vs_tcnn_downstream_section(store):
                     (d / "result.json").write_text(json.dumps(src))
     (store / "study.json").write_text(json.dumps({"config": {"reward_classifiers": ["tcnn"]}}))
     df = gather_results(store)
-    assert set(df[df.reward.str.startswith("visual")].reward_arch) == {"tcnn", "cnn"}
+    assert set(df[visual_mask(df.reward)].reward_arch) == {"tcnn", "cnn"}
     report = write_report(store).read_text()
     # Table 4 still shows the T-CNN runs only
     vals = [100 * known_success("reacher", "td3", "visual-dense", s) for s in SEEDS]
@@ -169,3 +171,39 @@ def test_curves_are_those_of_the_reports_runs(store):
     assert len(sac) == 2 * len(SEEDS)
     assert 0.123 not in set(sac.success_rate)
     assert set(curves.reward) == set(REWARDS)
+
+
+def test_visual_runs_are_those_the_reward_registry_calls_visual(monkeypatch):
+    """Whether a run is visual is asked of the reward registry, not read off its name."""
+    from visreward.errors import UnknownNameError
+    from visreward.report import _health_section
+    from visreward.report.tables import table5, visual_mask
+    from visreward.rewards import REWARDS, RewardSpec, get_reward
+
+    learned = RewardSpec("learned", True, transform=get_reward("visual-dense").transform)
+    monkeypatch.setitem(REWARDS._entries, "learned", learned)
+    df = pd.DataFrame({"task": ["pendulum"] * 2, "algo": ["sac"] * 2,
+                       "reward": ["dense", "learned"], "seed": [0, 0],
+                       "train_wall_s": [60.0, 180.0], "test_ms_per_step": [1.0, 4.0],
+                       "steps_per_s": [10.0, 10.0], "reward_arch": ["", "tcnn"],
+                       "agreement": [None, 0.8], "exploitation_suspected": [None, False]})
+    assert visual_mask(df.reward).tolist() == [False, True]
+    _, rows = table5(df)
+    assert rows[0][2:8] == ["1.00", "3.00", "3.00", "1.00", "4.00", "4.00"]
+    assert "| pendulum/sac/learned@tcnn/seed0 | 0.8 | no |" in _health_section(df)
+    with pytest.raises(UnknownNameError, match="visual-dense"):
+        visual_mask(pd.Series(["visual-dens"]))
+
+
+def test_reward_column_is_the_plain_name_of_a_tagged_run(store):
+    src = store / "runs" / "pendulum" / "sac" / "visual-dense"
+    src.rename(src.with_name("visual-dense@tcnn"))
+    for s in SEEDS:
+        res = src.with_name("visual-dense@tcnn") / f"seed{s}" / "result.json"
+        r = json.loads(res.read_text())
+        r["spec"]["tag"] = "tcnn"
+        res.write_text(json.dumps({**r, "slug": f"pendulum/sac/visual-dense@tcnn/seed{s}"}))
+    df = gather_results(store)
+    tagged = df[df.slug.str.contains("@")]
+    assert len(tagged) == len(SEEDS) and set(tagged.reward) == {"visual-dense"}
+    assert set(tagged.reward_arch) == {"tcnn"}

@@ -4,15 +4,23 @@ The deterministic policy runs on seeded test episodes (seeds from ``TEST_EPISODE
 disjoint from training and learning-curve seeds). Each step computes the run's own reward,
 so the test time per step includes rendering and the classifier for visual runs, as in the
 paper's Table 5.
+
+Every return comes from the code that training uses: the run's own reward as its env
+returns it; the other oracle rewards from the :class:`~visreward.rewards.TaskEnv` ``info``
+fields (the task's own reward functions); the other visual rewards from each registered
+:class:`~visreward.rewards.RewardSpec`'s transform of the classifier head it reads, at the
+classifier's threshold, for those heads the run's classifier has (visual runs only).
 """
 
 from __future__ import annotations
 
 import json
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
@@ -22,12 +30,57 @@ from visreward.agents.spec import (
     RunSpec,
     env_factory,
     load_classifier,
-    write_json_atomic,
 )
 from visreward.errors import ConfigError
+from visreward.io import write_json_atomic
 from visreward.provenance import provenance
-from visreward.rewards import VisualReward, get_reward
+from visreward.rewards import RewardSpec, VisualReward, get_reward, reward_specs
 from visreward.tasks import episode_length, episode_success, get_task
+
+
+def run_test_episode(
+    model: Any, env: gym.Env, seed: int
+) -> tuple[list[dict[str, Any]], float, float]:
+    """One deterministic episode: (each step's ``info``, the env's return, seconds spent
+    choosing actions and stepping, which includes rendering and the classifier)."""
+    obs, _ = env.reset(seed=seed)
+    infos: list[dict[str, Any]] = []
+    ret, seconds = 0.0, 0.0
+    done = False
+    while not done:
+        t0 = time.perf_counter()
+        action, _ = model.predict(obs, deterministic=True)
+        obs, r, term, trunc, info = env.step(action)
+        seconds += time.perf_counter() - t0
+        ret += float(r)
+        infos.append(info)
+        done = term or trunc
+    return infos, ret, seconds
+
+
+def episode_returns(
+    infos: Sequence[dict[str, Any]],
+    own: RewardSpec,
+    own_return: float,
+    threshold: float | None,
+) -> dict[str, float]:
+    """An episode's return under every reward it can be scored by, keyed by reward name.
+
+    ``own`` (the run's reward) gets ``own_return`` (what its env returned). Oracle rewards
+    sum their ``info`` field; visual rewards apply their transform to the per-step output of
+    their head in ``info``, at the classifier's ``threshold`` (``None``: no classifier, so no
+    visual return), and are left out when the classifier lacks that head.
+    """
+    out: dict[str, float] = {}
+    for spec in reward_specs():
+        if spec.name == own.name:
+            out[spec.name] = float(own_return)
+        elif not spec.visual:
+            out[spec.name] = float(sum(float(i[spec.info_key]) for i in infos))
+        elif threshold is not None and all(spec.head_info_key in i for i in infos):
+            head = np.asarray([i[spec.head_info_key] for i in infos], dtype=np.float32)
+            out[spec.name] = float(spec.reward(head, threshold).astype(np.float64).sum())
+    return out
 
 
 def evaluate_run(
@@ -47,35 +100,20 @@ def evaluate_run(
     if reward.visual:
         assert classifier is not None
         env = VisualReward(env, classifier, reward)
+    threshold = None if classifier is None else classifier.threshold
     model = ALGORITHMS.get(spec.algo).cls.load(run_dir / "model.zip", device="cpu")
     succ, lens = [], []
-    returns: dict[str, list[float]] = {"dense": [], "sparse": []}
-    if reward.visual:
-        returns.update({"visual-dense": [], "visual-sparse": []})
+    returns: dict[str, list[float]] = {}
     step_time, steps = 0.0, 0
     for i in tqdm(range(episodes), desc=f"eval {spec.slug}", disable=not progress, unit="ep"):
-        obs, _ = env.reset(seed=TEST_EPISODE_SEED + i)
-        measures, probs = [], []
-        done = False
-        while not done:
-            t0 = time.perf_counter()
-            action, _ = model.predict(obs, deterministic=True)
-            obs, _, term, trunc, info = env.step(action)
-            step_time += time.perf_counter() - t0
-            steps += 1
-            measures.append(info["oracle_measure"])
-            if "success_prob" in info:
-                probs.append(info["success_prob"])
-            done = term or trunc
-        m = np.asarray(measures)
+        infos, ret, seconds = run_test_episode(model, env, TEST_EPISODE_SEED + i)
+        step_time += seconds
+        steps += len(infos)
+        m = np.asarray([info["oracle_measure"] for info in infos])
         succ.append(episode_success(m, task.threshold))
         lens.append(episode_length(m, task.threshold))
-        returns["dense"].append(float(-m.sum()))
-        returns["sparse"].append(float(np.where(m < task.threshold, 0.0, -1.0).sum()))
-        if probs:
-            p = np.asarray(probs)
-            returns["visual-dense"].append(float((2 * p - 1).sum()))
-            returns["visual-sparse"].append(float(np.where(p >= 0.5, 0.0, -1.0).sum()))
+        for name, value in episode_returns(infos, reward, ret, threshold).items():
+            returns.setdefault(name, []).append(value)
     env.close()
     result = {
         "slug": spec.slug,

@@ -197,6 +197,11 @@ class SuccessClassifier:
         """Success decisions at the stored threshold: (N, S, S, 3) uint8 -> (N,) bool."""
         return self.predict(frames) >= self.threshold
 
+    def predict_heads(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """Both heads from one forward: frames (N, S, S, 3) uint8 -> (success probabilities
+        (N,) float32 in [0, 1], progress (N,) float32 or ``None`` without a progress head)."""
+        return self._run(frames)
+
     def predict_progress(self, frames: np.ndarray) -> np.ndarray:
         """Estimated task completion t / (j - 1): (N, S, S, 3) uint8 -> (N,) float32."""
         if not self.has_progress:

@@ -24,6 +24,7 @@ from visreward.report.tables import (
     table4,
     table5,
     timing_spread,
+    visual_mask,
 )
 
 __all__ = ["gather_results", "write_report"]
@@ -83,15 +84,16 @@ def _stats_section(df: pd.DataFrame) -> list[str]:
 
 
 def _health_section(df: pd.DataFrame) -> list[str]:
-    vis = df[df.reward.str.startswith("visual")]
+    vis = df[visual_mask(df.reward)]
     if vis.empty:
         return []
     lines = [
         "## Reward health of the visual runs",
         "",
-        "Agreement of the visual reward's success decision (P >= 0.5) with the oracle's on "
-        "the states each policy visited during training; a flag marks a run whose learned "
-        "reward rose while its oracle success fell (the classifier being exploited).",
+        "Agreement of the visual reward's success decision (P at or above the classifier's "
+        "threshold) with the oracle's on the states each policy visited during training; a "
+        "flag marks a run whose learned reward rose while its oracle success fell (the "
+        "classifier being exploited).",
         "",
         "| run | agreement | exploitation suspected |",
         "|---|---|---|",
@@ -131,13 +133,13 @@ def primary_arch(df: pd.DataFrame, config: dict[str, Any]) -> str:
     archs = config.get("reward_classifiers") or []
     if archs:
         return str(archs[0])
-    vis = df[df.reward.str.startswith("visual")].reward_arch.dropna()
+    vis = df[visual_mask(df.reward)].reward_arch.dropna()
     return str(vis.mode().iloc[0]) if len(vis) else ""
 
 
 def _downstream_section(df: pd.DataFrame, primary: str) -> list[str]:
     """CNN vs T-CNN (or any two architectures) as the reward of the same visual runs."""
-    vis = df[df.reward.str.startswith("visual")].copy()
+    vis = df[visual_mask(df.reward)].copy()
     archs = sorted(set(vis.reward_arch.dropna()) - {""}, key=lambda a: (a != primary, a))
     head = ["## CNN vs T-CNN downstream", ""]
     if len(archs) < 2:
@@ -219,7 +221,7 @@ def write_report(root: str | Path) -> Path:
     df = study_order(df, meta.get("config", {}))
     primary = primary_arch(df, meta.get("config", {}))
     everything = df
-    visual = df.reward.str.startswith("visual")
+    visual = visual_mask(df.reward)
     df = df[~visual | (df.reward_arch == primary) | (df.reward_arch == "")]
     curves = plot_curves(root, root / "curves.png", df)
     if curves is not None:

@@ -16,6 +16,7 @@ from visreward.report.paper import (
     PAPER_TABLE5_TEST_MS,
     PAPER_TASK_ORDER,
 )
+from visreward.rewards import get_reward
 
 RESULT_COLUMNS = (
     "slug",
@@ -34,6 +35,13 @@ RESULT_COLUMNS = (
     "classifier",
     "reward_arch",
 )
+
+
+def visual_mask(rewards: pd.Series) -> pd.Series:
+    """Whether each reward name (the plain ``reward`` column, no ``@arch`` tag) is a visual
+    reward, as the reward registry says (an unknown name raises, naming the closest)."""
+    kinds = {name: get_reward(str(name)).visual for name in set(rewards)}
+    return rewards.map(kinds).astype(bool)
 
 
 def _arch_of(spec: dict[str, Any]) -> str:
@@ -155,7 +163,7 @@ def timing_spread(df: pd.DataFrame, limit: float = 1.5) -> list[str]:
     together, visual rewards together) whose training speeds differ by more than ``limit``x:
     a sign that other jobs shared the machine, so their wall times say little."""
     out = []
-    visual = df.reward.str.startswith("visual")
+    visual = visual_mask(df.reward)
     for (task, algo, vis), g in df.groupby(["task", "algo", visual], sort=False):
         sps = g.steps_per_s.dropna()
         if len(sps) > 1 and sps.min() > 0 and sps.max() / sps.min() > limit:
@@ -179,7 +187,7 @@ def table5(df: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
         "paper test [ms/step]",
     ]
     rows = []
-    visual = df.reward.str.startswith("visual")
+    visual = visual_mask(df.reward)
     for (task, algo), g in df.groupby(["task", "algo"], sort=False):
         o, v = g[~visual.loc[g.index]], g[visual.loc[g.index]]
         to, tv = o.train_wall_s.mean() / 60, v.train_wall_s.mean() / 60

@@ -1,15 +1,29 @@
 """Rewards: oracle and visual reward functions and the wrappers that apply them."""
 
-from visreward.rewards.base import PAPER_REWARDS, REWARDS, FrameClassifier, RewardSpec, get_reward
+from visreward.rewards.base import (
+    HEAD_INFO_KEYS,
+    PAPER_REWARDS,
+    REWARDS,
+    FrameClassifier,
+    RewardSpec,
+    RewardTransform,
+    get_reward,
+    head_outputs,
+    reward_specs,
+)
 from visreward.rewards.wrappers import TaskEnv, VecVisualReward, VisualReward
 
 __all__ = [
+    "HEAD_INFO_KEYS",
     "PAPER_REWARDS",
     "REWARDS",
     "FrameClassifier",
     "RewardSpec",
+    "RewardTransform",
     "TaskEnv",
     "VecVisualReward",
     "VisualReward",
     "get_reward",
+    "head_outputs",
+    "reward_specs",
 ]

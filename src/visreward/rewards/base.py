@@ -1,15 +1,25 @@
 """Reward functions: the oracle rewards of the paper's Table 1 and the visual rewards.
 
-Visual rewards read a success classifier's probability P for the frame *after* the step:
+Each :class:`RewardSpec` carries its own behaviour: an oracle reward names the ``info``
+field of :class:`~visreward.rewards.TaskEnv` that holds it (computed by the task), a visual
+reward the classifier head it reads and a transform of that head's output and the
+classifier's success threshold (stored in its checkpoint):
 
-* ``visual-dense``  = 2P - 1                 (paper, Section III-B)
-* ``visual-sparse`` = 0 if P >= 0.5 else -1  (paper, Section III-B)
-* ``visual-progress`` = the T-CNN's progress head, in [0, 1], minus 1: a shaped reward that
-  is beyond the paper.
+* ``visual-dense``  = 2P - 1                       (paper, Section III-B)
+* ``visual-sparse`` = 0 if P >= threshold else -1  (paper, Section III-B, threshold 0.5)
+* ``visual-progress`` = the T-CNN's progress head, clipped to [0, 1], minus 1: a shaped
+  reward that is beyond the paper.
+
+A new reward registers a spec with its transform:
+
+>>> spec = RewardSpec("visual-half", True, transform=lambda out, thr: out / 2)
+>>> spec.reward(np.array([0.5, 1.0]), threshold=0.5).tolist()
+[0.25, 0.5]
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -17,9 +27,20 @@ import numpy as np
 
 from visreward.registry import Registry
 
+HEAD_INFO_KEYS: Mapping[str, str] = {"success": "success_prob", "progress": "progress"}
+"""Classifier head -> the ``info`` key the visual wrappers put its output under (per step)."""
+
+RewardTransform = Callable[[np.ndarray, float], np.ndarray]
+"""(head output (N,) float32, success threshold) -> reward (N,) float32."""
+
 
 class FrameClassifier(Protocol):
     """What a visual reward needs from a classifier (``SuccessClassifier`` fits)."""
+
+    @property
+    def threshold(self) -> float:
+        """The success cut on P(success), stored with the classifier."""
+        ...
 
     def predict(self, frames: np.ndarray) -> np.ndarray:
         """(N, H, W, 3) uint8 -> (N,) float32 success probabilities."""
@@ -28,6 +49,34 @@ class FrameClassifier(Protocol):
     def predict_progress(self, frames: np.ndarray) -> np.ndarray:
         """(N, H, W, 3) uint8 -> (N,) float32 predicted task progress."""
         ...
+
+    def predict_heads(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """Both heads in one forward: (N, H, W, 3) uint8 -> (success probabilities (N,),
+        progress (N,) or ``None`` without a progress head), float32."""
+        ...
+
+
+def head_outputs(clf: FrameClassifier, frames: np.ndarray) -> dict[str, np.ndarray]:
+    """Every head of ``clf`` on ``frames`` (N, H, W, 3) uint8, from one batched forward:
+    ``{"success": (N,) float32, "progress": (N,) float32}`` (no ``"progress"`` when the
+    classifier has no progress head)."""
+    prob, prog = clf.predict_heads(frames)
+    out = {"success": np.asarray(prob, dtype=np.float32)}
+    if prog is not None:
+        out["progress"] = np.asarray(prog, dtype=np.float32)
+    return out
+
+
+def _visual_dense(p: np.ndarray, threshold: float) -> np.ndarray:
+    return 2.0 * p - 1.0
+
+
+def _visual_sparse(p: np.ndarray, threshold: float) -> np.ndarray:
+    return np.where(p >= threshold, 0.0, -1.0)
+
+
+def _visual_progress(progress: np.ndarray, threshold: float) -> np.ndarray:
+    return np.clip(progress, 0.0, 1.0) - 1.0
 
 
 @dataclass(frozen=True)
@@ -39,42 +88,80 @@ class RewardSpec:
         visual: whether it needs frames and a classifier.
         head: for visual rewards, the classifier output used: "success" or "progress".
         description: one line for docs and ``--help``.
+        transform: for visual rewards, (head output (N,) float32, the classifier's success
+            threshold) -> reward (N,); ``None`` for oracle rewards.
+        info_key: for oracle rewards, the :class:`~visreward.rewards.TaskEnv` ``info`` field
+            holding the reward of the step; ``""`` for visual rewards.
     """
 
     name: str
     visual: bool
     head: str = "success"
     description: str = ""
+    transform: RewardTransform | None = None
+    info_key: str = ""
 
-    def from_probability(self, p: np.ndarray) -> np.ndarray:
-        """Visual reward (N,) float32 from classifier outputs (N,)."""
-        p = np.asarray(p, dtype=np.float32)
-        if self.name == "visual-dense":
-            return 2.0 * p - 1.0
-        if self.name == "visual-sparse":
-            return np.where(p >= 0.5, 0.0, -1.0).astype(np.float32)
-        if self.name == "visual-progress":
-            return np.clip(p, 0.0, 1.0) - 1.0
-        raise ValueError(f"reward {self.name!r} is not a visual reward")
+    def __post_init__(self) -> None:
+        if self.head not in HEAD_INFO_KEYS:
+            raise ValueError(
+                f"reward {self.name!r}: head must be one of "
+                f"{sorted(HEAD_INFO_KEYS)}, got {self.head!r}"
+            )
+        if self.visual and (self.transform is None or self.info_key):
+            raise ValueError(f"visual reward {self.name!r} needs a transform and no info_key")
+        if not self.visual and (self.transform is not None or not self.info_key):
+            raise ValueError(f"oracle reward {self.name!r} needs an info_key and no transform")
 
-    def classify(self, clf: FrameClassifier, frames: np.ndarray) -> np.ndarray:
-        """The classifier output this reward reads: P(success) or predicted progress."""
-        if self.head == "progress":
-            return clf.predict_progress(frames)
-        return clf.predict(frames)
+    @property
+    def head_info_key(self) -> str:
+        """The ``info`` key of the classifier output this (visual) reward reads."""
+        return HEAD_INFO_KEYS[self.head]
+
+    def reward(self, output: np.ndarray, threshold: float) -> np.ndarray:
+        """Visual reward (N,) float32 from the outputs (N,) of this reward's head."""
+        if self.transform is None:
+            raise ValueError(f"reward {self.name!r} is not a visual reward")
+        out = np.asarray(output, dtype=np.float32)
+        return np.asarray(self.transform(out, float(threshold)), dtype=np.float32)
+
+    def reward_of(self, heads: Mapping[str, np.ndarray], threshold: float) -> np.ndarray:
+        """Visual reward (N,) float32 from :func:`head_outputs`; ``ValueError`` when the
+        classifier lacks this reward's head."""
+        if self.head not in heads:
+            raise ValueError(
+                f"reward {self.name!r} reads the classifier's {self.head} head, "
+                f"which this classifier lacks"
+            )
+        return self.reward(heads[self.head], threshold)
 
 
 REWARDS: Registry[RewardSpec] = Registry("reward")
 for _spec in (
-    RewardSpec("dense", False, description="oracle: -measure (Table 1)"),
-    RewardSpec("sparse", False, description="oracle: 0 on success, -1 otherwise (Table 1)"),
-    RewardSpec("visual-dense", True, description="2P - 1 from the success classifier"),
-    RewardSpec("visual-sparse", True, description="0 if P >= 0.5 else -1"),
+    RewardSpec("dense", False, description="oracle: -measure (Table 1)", info_key="oracle_dense"),
+    RewardSpec(
+        "sparse",
+        False,
+        description="oracle: 0 on success, -1 otherwise (Table 1)",
+        info_key="oracle_sparse",
+    ),
+    RewardSpec(
+        "visual-dense",
+        True,
+        description="2P - 1 from the success classifier",
+        transform=_visual_dense,
+    ),
+    RewardSpec(
+        "visual-sparse",
+        True,
+        description="0 if P >= the classifier's threshold else -1",
+        transform=_visual_sparse,
+    ),
     RewardSpec(
         "visual-progress",
         True,
         head="progress",
         description="T-CNN progress head - 1 (beyond the paper)",
+        transform=_visual_progress,
     ),
 ):
     REWARDS.register(_spec.name, _spec)
@@ -84,3 +171,8 @@ PAPER_REWARDS = ("dense", "sparse", "visual-dense", "visual-sparse")
 
 def get_reward(name: str) -> RewardSpec:
     return REWARDS.get(name)
+
+
+def reward_specs() -> list[RewardSpec]:
+    """Every registered reward, in name order."""
+    return [REWARDS.get(n) for n in REWARDS.names()]

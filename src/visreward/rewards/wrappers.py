@@ -8,6 +8,12 @@
 * :class:`VisualReward` (Gymnasium wrapper) scores one env's frames with a classifier.
 * :class:`VecVisualReward` (SB3 ``VecEnvWrapper``) scores all envs' frames in one batched
   forward per vector step and keeps the oracle reward in each ``info``.
+
+Both visual wrappers put every head of the classifier into ``info`` (one forward gives all):
+``success_prob`` is always P(success) from the success head, ``progress`` the progress
+head's output where the classifier has one (keys: :data:`~visreward.rewards.base.HEAD_INFO_KEYS`).
+The reward is the :class:`~visreward.rewards.RewardSpec`'s transform of the head it reads, at
+the classifier's own success threshold.
 """
 
 from __future__ import annotations
@@ -19,7 +25,13 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
-from visreward.rewards.base import FrameClassifier, RewardSpec, get_reward
+from visreward.rewards.base import (
+    HEAD_INFO_KEYS,
+    FrameClassifier,
+    RewardSpec,
+    get_reward,
+    head_outputs,
+)
 from visreward.tasks import Task
 from visreward.tasks.rendering import render_rgb
 
@@ -55,7 +67,7 @@ class TaskEnv(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
             info[FRAME_KEY] = render_rgb(self.env)
             reward = 0.0
         else:
-            reward = info["oracle_" + self.spec_reward.name]
+            reward = info[self.spec_reward.info_key]
         return obs, reward, terminated, truncated, info
 
 
@@ -77,9 +89,10 @@ class VisualReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorA
         frame = info.pop(FRAME_KEY, None)
         if frame is None:
             raise RuntimeError("VisualReward needs a TaskEnv with a visual reward beneath it")
-        out = self.spec_reward.classify(self.classifier, frame[None])
-        info["success_prob"] = float(out[0])
-        reward = float(self.spec_reward.from_probability(out)[0])
+        heads = head_outputs(self.classifier, frame[None])
+        reward = float(self.spec_reward.reward_of(heads, self.classifier.threshold)[0])
+        for head, out in heads.items():
+            info[HEAD_INFO_KEYS[head]] = float(out[0])
         return obs, reward, terminated, truncated, info
 
 
@@ -87,7 +100,8 @@ class VecVisualReward(VecEnvWrapper):
     """Visual reward for every env of a ``VecEnv`` with one batched classifier forward.
 
     The envs beneath must be :class:`TaskEnv` with a visual reward (they put their frame
-    into ``info``). Each ``info`` keeps the oracle fields and gains ``success_prob``.
+    into ``info``). Each ``info`` keeps the oracle fields and gains ``success_prob`` (and
+    ``progress`` where the classifier has a progress head).
     """
 
     def __init__(
@@ -110,8 +124,10 @@ class VecVisualReward(VecEnvWrapper):
             raise RuntimeError(
                 "VecVisualReward needs TaskEnv(..., reward=<visual>) inside every env"
             ) from None
-        out = self.spec_reward.classify(self.classifier, frames)
-        rewards = self.spec_reward.from_probability(out).astype(np.float32)
-        for info, p in zip(infos, out, strict=True):
-            info["success_prob"] = float(p)
+        heads = head_outputs(self.classifier, frames)
+        rewards = self.spec_reward.reward_of(heads, self.classifier.threshold)
+        for head, out in heads.items():
+            key = HEAD_INFO_KEYS[head]
+            for info, v in zip(infos, out, strict=True):
+                info[key] = float(v)
         return obs, rewards, dones, infos
