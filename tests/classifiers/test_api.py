@@ -33,7 +33,7 @@ def test_round_trip_identical(tiny_tcnn: Trained, saved: Path, test_ds: DemoData
     np.testing.assert_array_equal(loaded.predict(frames), clf.predict(frames))
     np.testing.assert_array_equal(loaded.predict_progress(frames), clf.predict_progress(frames))
     assert loaded.metadata == clf.metadata
-    assert not list(saved.parent.glob(".*.tmp"))  # the atomic write left no temp file
+    assert not list(saved.parent.glob(".*.tmp*"))  # the atomic write left no temp file
 
 
 def test_predict_contract(saved: Path, test_ds: DemoDataset) -> None:

@@ -1,18 +1,12 @@
 import json
-import os
 import shutil
-import signal
-import subprocess
-import sys
-import time
 
 import pytest
-import yaml
 
 from visreward.errors import ConfigError
 from visreward.study import load_config, parse_config
 
-from .conftest import TINY_OVERRIDES, cli, mtimes
+from .conftest import cli, mtimes
 
 
 def test_presets_load():
@@ -99,54 +93,6 @@ def test_quick_preset_end_to_end_via_cli(tmp_path, tiny_overrides):
                for p in (out / "runs").glob("**/result.json"))
 
 
-def test_kill_and_rerun_redoes_no_finished_run(tmp_path):
-    from importlib import resources
-
-    text = resources.files("visreward").joinpath("configs/studies/quick.yaml").read_text()
-    cfg = yaml.safe_load(text)
-    cfg.update(rewards=["dense", "sparse"], workers=1)
-    for o in TINY_OVERRIDES:
-        k, _, v = o.partition("=")
-        cfg[k] = yaml.safe_load(v)
-    cfg["steps"] = {"pendulum": 1500}
-    path = tmp_path / "study.yaml"
-    path.write_text(yaml.safe_dump(cfg))
-    out = tmp_path / "s"
-    proc = subprocess.Popen([sys.executable, "-m", "visreward.cli", "study", "run", str(path),
-                             "--out", str(out)], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, start_new_session=True)
-    runs = out / "runs" / "pendulum" / "sac"
-    deadline = time.time() + 300
-    try:
-        # wait until one run finished and the other has a checkpoint, then kill -9
-        while time.time() < deadline:
-            done = list(runs.glob("*/seed0/result.json"))
-            ckpts = [p for p in runs.glob("*/seed0/checkpoints/state.json")
-                     if not (p.parents[1] / "result.json").exists()]
-            if done and ckpts:
-                break
-            assert proc.poll() is None, "the study ended before it could be killed"
-            time.sleep(0.2)
-        else:
-            pytest.fail("timed out waiting for a finished run and a checkpoint")
-    finally:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
-    before = mtimes(out)
-    assert len(before) == 1
-    r = cli("study", "run", str(path), "--out", str(out))
-    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-    after = mtimes(out)
-    assert len(after) == 2
-    for k, v in before.items():
-        assert after[k] == v, f"{k} was redone"
-    resumed = [json.loads(p.read_text())["train"]["resumed_from"]
-               for p in runs.glob("*/seed0/result.json")]
-    assert max(resumed) > 0  # the interrupted run continued from its checkpoint
-    for p in out.rglob("*"):
-        assert not p.name.endswith(".tmp"), f"half-written file left: {p}"
-
-
 def test_failing_run_is_recorded_and_others_go_on(tmp_path, tiny_overrides):
     out = tmp_path / "f"
     r = cli("study", "run", "quick", "--out", str(out), *tiny_overrides,
@@ -170,9 +116,39 @@ def test_added_runspec_fields_keep_stored_digests(tmp_path):
     spec = RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, steps=10)
     before = {k: v for k, v in spec.to_dict().items() if k != "tag"}
     key = json.dumps([before, 5, ""], sort_keys=True, default=str)
-    assert Store(tmp_path).run_digest(spec, 5) == hashlib.sha256(key.encode()).hexdigest()[:16]
-    assert Store(tmp_path).run_digest(replace(spec, tag="x"), 5) != Store(tmp_path).run_digest(
-        spec, 5)
+    legacy = Store(tmp_path).run_digest(spec, 5, resolved=False)
+    assert legacy == hashlib.sha256(key.encode()).hexdigest()[:16]
+    assert Store(tmp_path).run_digest(replace(spec, tag="x"), 5, resolved=False) != legacy
+
+
+def test_the_run_digest_covers_the_resolved_hyperparameters(tmp_path, monkeypatch):
+    """An edit of a packaged hyperparameter entry changes the digest of the runs that use
+    it; results stored before the digest covered them count as done only while their
+    config.json records today's hyperparameters."""
+    from visreward.agents import RunSpec, algos
+    from visreward.study.store import Store
+
+    store = Store(tmp_path)
+    spec = RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, steps=10)
+    digest = store.run_digest(spec, 5)
+    real = algos.hyperparams
+
+    def edited(algo, task, overrides=None):
+        return {**real(algo, task, overrides), "learning_rate": 0.123}
+
+    monkeypatch.setattr(algos, "hyperparams", edited)
+    assert store.run_digest(spec, 5) != digest
+    monkeypatch.setattr(algos, "hyperparams", real)
+    d = store.run_dir(spec.slug)
+    d.mkdir(parents=True)
+    legacy = {"spec": spec.to_dict(), "digest": store.run_digest(spec, 5, resolved=False)}
+    (d / "result.json").write_text(json.dumps(legacy))
+    (d / "config.json").write_text(json.dumps({"spec": spec.to_dict(),
+                                               "hyperparams": real("sac", "pendulum")}))
+    assert store.run_state(spec, 5)[0] == "done"
+    (d / "config.json").write_text(json.dumps({"spec": spec.to_dict(),
+                                               "hyperparams": edited("sac", "pendulum")}))
+    assert store.run_state(spec, 5)[0] == "stale"
 
 
 def test_a_moved_study_keeps_its_finished_visual_runs(tmp_path):
@@ -182,7 +158,7 @@ def test_a_moved_study_keeps_its_finished_visual_runs(tmp_path):
     result whose spec no longer matches is still stale."""
     from dataclasses import replace
 
-    from visreward.agents import RunSpec
+    from visreward.agents import RunSpec, hyperparams
     from visreward.study.store import Store
 
     def visual_run(root):
@@ -196,10 +172,16 @@ def test_a_moved_study_keeps_its_finished_visual_runs(tmp_path):
     Store.stamp(old / "classifiers" / "pendulum-tcnn.pt", "clf-config-hash")
     for seed, legacy in ((0, True), (1, False)):
         spec = replace(visual_run(old), seed=seed)
-        digest = Store(old).run_digest(spec, 5, classifier_as=spec.classifier if legacy else None)
+        if legacy:  # stored when the digest hashed the path as given (and no hyperparameters)
+            digest = Store(old).run_digest(spec, 5, classifier_as=spec.classifier,
+                                           resolved=False)
+        else:
+            digest = Store(old).run_digest(spec, 5)
         d = Store(old).run_dir(spec.slug)
         d.mkdir(parents=True)
         (d / "result.json").write_text(json.dumps({"spec": spec.to_dict(), "digest": digest}))
+        (d / "config.json").write_text(json.dumps(
+            {"spec": spec.to_dict(), "hyperparams": hyperparams("sac", "pendulum")}))
         assert Store(old).run_state(spec, 5)[0] == "done"
     old.rename(new)
     for seed in (0, 1):

@@ -24,12 +24,12 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
-from visreward.agents.algos import ALGORITHMS
 from visreward.agents.spec import (
     TEST_EPISODE_SEED,
     RunSpec,
     env_factory,
     load_classifier,
+    load_model,
 )
 from visreward.errors import ConfigError
 from visreward.io import write_json_atomic
@@ -101,7 +101,7 @@ def evaluate_run(
         assert classifier is not None
         env = VisualReward(env, classifier, reward)
     threshold = None if classifier is None else classifier.threshold
-    model = ALGORITHMS.get(spec.algo).cls.load(run_dir / "model.zip", device="cpu")
+    model = load_model(spec.algo, run_dir / "model.zip")
     succ, lens = [], []
     returns: dict[str, list[float]] = {}
     step_time, steps = 0.0, 0

@@ -251,6 +251,7 @@ def _train_locked(
         "steps_per_s": round((trained - start_steps) / max(time.perf_counter() - t0, 1e-9), 2),
         "resumed_from": start_steps,
         "n_envs": n,
+        "torch_threads": torch.get_num_threads(),
         "health": health_summary(out),
     }
     write_json_atomic(out / "train.json", result)

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -33,6 +32,7 @@ import numpy as np
 import torch
 
 from visreward.errors import CheckpointError
+from visreward.io import atomic_path
 
 FORMAT_NAME = "visreward-classifier"
 FORMAT_VERSION = 1
@@ -77,14 +77,8 @@ def save_checkpoint(path: str | os.PathLike[str], state_dict: Mapping[str, torch
         "state_dict": {k: v.detach().cpu().clone() for k, v in state_dict.items()},
         "metadata": plain(metadata),
     }
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         torch.save(payload, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path
 
 

@@ -25,6 +25,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from sklearn import metrics as skm
 
+from visreward.io import write_text_atomic
+
 if TYPE_CHECKING:
     from visreward.classifiers.api import SuccessClassifier
     from visreward.demos.dataset import DemoDataset
@@ -198,5 +200,5 @@ def table2_markdown(results: Mapping[str, Mapping[str, Any]]) -> str:
 def write_table2(results: Mapping[str, Mapping[str, Any]], path: str | os.PathLike[str]) -> Path:
     """Write :func:`table2_markdown` of ``results`` to ``path`` (Markdown); returns the path."""
     path = Path(path)
-    path.write_text(table2_markdown(results), encoding="utf-8")
+    write_text_atomic(path, table2_markdown(results))
     return path

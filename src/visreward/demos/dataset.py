@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from visreward.errors import DatasetError
+from visreward.io import atomic_path
 
 FORMAT_NAME = "visreward-demos"
 FORMAT_VERSION = 1
@@ -163,36 +163,28 @@ def save_dataset(ds: DemoDataset, path: str | os.PathLike[str]) -> Path:
         raise DatasetError(f"output folder {str(parent)!r} does not exist")
     if not os.access(parent, os.W_OK):
         raise DatasetError(f"output folder {str(parent)!r} is not writable")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent)
-    os.close(fd)
-    try:
-        with h5py.File(tmp, "w") as f:
-            f.attrs["format"] = FORMAT_NAME
-            f.attrs["format_version"] = FORMAT_VERSION
-            f.attrs["task"] = json.dumps(ds.task)
-            f.attrs["seed"] = ds.seed
-            f.attrs["created_by"] = json.dumps(ds.created_by)
-            f.attrs["config"] = json.dumps(ds.config)
-            data = f.create_group("data")
-            data.attrs["num_episodes"] = len(ds.episodes)
-            data.attrs["total"] = sum(len(e) for e in ds.episodes)
-            for i, e in enumerate(ds.episodes):
-                g = data.create_group(f"demo_{i}")
-                g.attrs["seed"] = e.seed
-                g.attrs["kind"] = e.kind
-                g.attrs["success"] = bool(e.episode_success)
-                g.attrs["length"] = int(e.episode_length)
-                for name in _ARRAYS:
-                    arr = getattr(e, name)
-                    comp = (
-                        {"compression": "gzip", "compression_opts": 4} if name == "frames" else {}
-                    )
-                    g.create_dataset(name, data=arr, **comp)
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+        f.attrs["format"] = FORMAT_NAME
+        f.attrs["format_version"] = FORMAT_VERSION
+        f.attrs["task"] = json.dumps(ds.task)
+        f.attrs["seed"] = ds.seed
+        f.attrs["created_by"] = json.dumps(ds.created_by)
+        f.attrs["config"] = json.dumps(ds.config)
+        data = f.create_group("data")
+        data.attrs["num_episodes"] = len(ds.episodes)
+        data.attrs["total"] = sum(len(e) for e in ds.episodes)
+        for i, e in enumerate(ds.episodes):
+            g = data.create_group(f"demo_{i}")
+            g.attrs["seed"] = e.seed
+            g.attrs["kind"] = e.kind
+            g.attrs["success"] = bool(e.episode_success)
+            g.attrs["length"] = int(e.episode_length)
+            for name in _ARRAYS:
+                arr = getattr(e, name)
+                comp = (
+                    {"compression": "gzip", "compression_opts": 4} if name == "frames" else {}
+                )
+                g.create_dataset(name, data=arr, **comp)
     return path
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from visreward.demos.dataset import DemoDataset
+from visreward.io import atomic_path
 
 _GREEN = (40, 200, 60)
 _RED = (220, 40, 40)
@@ -49,7 +50,6 @@ def write_contact_sheet(ds: DemoDataset, path: str | os.PathLike[str], **kwargs:
     from PIL import Image
 
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    Image.fromarray(contact_sheet(ds, **kwargs)).save(tmp, format="PNG")
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        Image.fromarray(contact_sheet(ds, **kwargs)).save(tmp, format="PNG")
     return path

@@ -13,6 +13,7 @@ from typing import Any
 
 import pandas as pd
 
+from visreward.io import write_text_atomic
 from visreward.report.curves import plot_curves
 from visreward.report.stats import paired, reward_tests, rliable_estimates, wilcoxon
 from visreward.report.tables import (
@@ -248,7 +249,9 @@ def write_report(root: str | Path) -> Path:
             "",
             markdown(h4, r4),
         ]
-        (root / "tables" / "table4.tex").write_text(latex(h4, r4, "Performance of DRL agents"))
+        write_text_atomic(
+            root / "tables" / "table4.tex", latex(h4, r4, "Performance of DRL agents")
+        )
         h5, r5 = table5(df)
         lines += ["## Table 5: training and test times, oracle vs visual", "", markdown(h5, r5)]
         spread = timing_spread(df)
@@ -262,10 +265,8 @@ def write_report(root: str | Path) -> Path:
                 *[f"- {line}" for line in spread],
                 "",
             ]
-        (root / "tables" / "table5.tex").write_text(latex(h5, r5, "Training and test times"))
+        write_text_atomic(root / "tables" / "table5.tex", latex(h5, r5, "Training and test times"))
         lines += _stats_section(df) + _health_section(everything) + _differences(df)
         lines += _downstream_section(everything, primary)
-    tmp = root / ".report.md.tmp"
-    tmp.write_text("\n".join(lines))
-    tmp.replace(root / "report.md")
+    write_text_atomic(root / "report.md", "\n".join(lines))
     return root / "report.md"

@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from visreward.io import atomic_path
+
 REWARD_ORDER = ("dense", "sparse", "visual-dense", "visual-sparse", "visual-progress")
 
 
@@ -75,8 +77,7 @@ def plot_curves(root: Path, out: Path, results: pd.DataFrame) -> Path | None:
     handles = [plt.Line2D([], [], color=colour[a], label=a.upper()) for a in algos]
     axes[0][0].legend(handles=handles, fontsize=8)
     fig.tight_layout()
-    tmp = out.with_name(f".{out.name}.tmp.png")
-    fig.savefig(tmp, dpi=90)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=90)
     plt.close(fig)
-    tmp.replace(out)
     return out

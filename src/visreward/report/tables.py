@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from visreward.io import atomic_path
 from visreward.report.paper import (
     PAPER_ALGO_ORDER,
     PAPER_TABLE4,
@@ -87,9 +88,8 @@ def gather_results(root: str | Path, paths: Iterable[Path] | None = None) -> pd.
             }
         )
     df = pd.DataFrame(rows, columns=list(RESULT_COLUMNS))
-    tmp = root / ".results.csv.tmp"
-    df.to_csv(tmp, index=False)
-    tmp.replace(root / "results.csv")
+    with atomic_path(root / "results.csv") as tmp:
+        df.to_csv(tmp, index=False)
     return df
 
 
