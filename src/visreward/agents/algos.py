@@ -19,6 +19,7 @@ from stable_baselines3 import DDPG, PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
+from visreward.agents.engines import DEFAULT_ENGINE, get_engine
 from visreward.errors import ConfigError
 from visreward.registry import Registry
 
@@ -78,15 +79,17 @@ def hyperparams(algo: str, task: str, overrides: dict[str, Any] | None = None) -
     return params
 
 
-def check_hyperparams(algo: str, params: dict[str, Any]) -> None:
-    """Name every key the algorithm's constructor does not take (before any work starts)."""
+def check_hyperparams(algo: str, params: dict[str, Any], engine: str = DEFAULT_ENGINE) -> None:
+    """Name every key the algorithm's constructor on ``engine`` does not take, or takes but
+    does not implement (before any work starts)."""
     import difflib
     import inspect
 
-    cls = ALGORITHMS.get(algo).cls
+    eng = get_engine(engine)
+    cls = eng.algo_class(algo)
     allowed = set(inspect.signature(cls.__init__).parameters) - {"self", "env"}
     allowed |= _OWN_KEYS
-    bad = [k for k in params if k not in allowed]
+    bad = [k for k in params if eng.renames.get(k, k) not in allowed]
     noise = params.get("action_noise")
     if noise is not None and noise not in ACTION_NOISE:
         raise ConfigError(
@@ -102,7 +105,9 @@ def check_hyperparams(algo: str, params: dict[str, Any]) -> None:
         for k in bad:
             close = difflib.get_close_matches(k, allowed, n=1)
             hints.append(f"{k!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
-        raise ConfigError(f"unknown {algo} hyperparameter(s): {', '.join(hints)}")
+        where = f" on engine {engine!r}" if engine != DEFAULT_ENGINE else ""
+        raise ConfigError(f"unknown {algo} hyperparameter(s){where}: {', '.join(hints)}")
+    eng.translate(algo, params)
 
 
 def build_model(
@@ -112,21 +117,24 @@ def build_model(
     seed: int,
     tensorboard_log: str | None = None,
     verbose: int = 0,
+    engine: str = DEFAULT_ENGINE,
 ) -> BaseAlgorithm:
-    """An SB3 model of ``algo`` on ``env`` with ``params`` (unknown keys -> ConfigError)."""
-    spec = ALGORITHMS.get(algo)
+    """A model of ``algo`` on ``env`` with ``params``, trained by ``engine`` (SB3 or SBX);
+    unknown or unimplemented keys -> ConfigError."""
+    check_hyperparams(algo, params, engine)
+    eng = get_engine(engine)
     # a deep copy: SB3 edits policy_kwargs in place (SAC adds use_sde), which would change
     # the caller's hyperparameters and the run spec they came from
     kwargs = copy.deepcopy({k: v for k, v in params.items() if k not in _OWN_KEYS})
+    kwargs = eng.translate(algo, kwargs)
     policy = kwargs.pop("policy", "MlpPolicy")
-    check_hyperparams(algo, params)
     noise = params.get("action_noise")
     if noise is not None:
         n = env.action_space.shape[-1]
         std = float(params.get("action_noise_std", 0.1))
         kwargs["action_noise"] = ACTION_NOISE[noise](mean=np.zeros(n), sigma=std * np.ones(n))
     try:
-        return spec.cls(
+        model: BaseAlgorithm = eng.algo_class(algo)(
             policy,
             env,
             seed=seed,
@@ -135,5 +143,6 @@ def build_model(
             device="cpu",
             **kwargs,
         )
+        return model
     except TypeError as exc:
         raise ConfigError(f"bad hyperparameter for {algo}: {exc}") from None

@@ -101,7 +101,7 @@ def evaluate_run(
         assert classifier is not None
         env = VisualReward(env, classifier, reward)
     threshold = None if classifier is None else classifier.threshold
-    model = load_model(spec.algo, run_dir / "model.zip")
+    model = load_model(spec.algo, run_dir / "model.zip", spec.engine)
     succ, lens = [], []
     returns: dict[str, list[float]] = {}
     step_time, steps = 0.0, 0

@@ -12,7 +12,8 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from visreward.agents.algos import ALGORITHMS
-from visreward.errors import ConfigError
+from visreward.agents.engines import DEFAULT_ENGINE, get_engine
+from visreward.errors import ConfigError, VisrewardError
 from visreward.io import write_json_atomic  # noqa: F401  (re-exported for old imports)
 from visreward.rewards import TaskEnv, VecVisualReward, get_reward
 from visreward.rewards.base import FrameClassifier
@@ -40,6 +41,7 @@ class RunSpec:
         threshold: success-threshold override of the task (``None``: the task's).
         tag: a label appended to the reward in the run's slug (a study sets it to the
             reward classifier's architecture: ``visual-dense@tcnn``).
+        engine: the library that trains it, ``sb3`` or ``sbx`` (see agents.engines).
     """
 
     task: str
@@ -54,10 +56,12 @@ class RunSpec:
     checkpoint_every: int = 10000
     threshold: float | None = None
     tag: str = ""
+    engine: str = DEFAULT_ENGINE
 
     def __post_init__(self) -> None:
         get_task(self.task)
         ALGORITHMS.get(self.algo)
+        get_engine(self.engine)
         reward = get_reward(self.reward)
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
             raise ConfigError(f"seed must be an integer >= 0, got {self.seed!r}")
@@ -89,7 +93,7 @@ class RunSpec:
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
-    ADDED_FIELDS = ("tag",)
+    ADDED_FIELDS = ("tag", "engine")
     """Fields added after the first release: :meth:`identity` leaves them out at their
     default, so that adding one does not make every stored run look stale."""
 
@@ -108,7 +112,7 @@ class RunSpec:
         return cls(**d)
 
 
-def load_model(algo: str, path: Path, **kwargs: Any) -> Any:
+def load_model(algo: str, path: Path, engine: str = DEFAULT_ENGINE, **kwargs: Any) -> Any:
     """An SB3 model from ``path``, or :class:`~visreward.errors.CheckpointError` naming the
     file when it is missing, truncated or not an SB3 model of ``algo``. Loading unpickles
     parts of the file: load only run folders you trust (see the README)."""
@@ -117,8 +121,10 @@ def load_model(algo: str, path: Path, **kwargs: Any) -> Any:
     if not path.exists():
         raise CheckpointError(f"model {str(path)!r} does not exist")
     try:
-        return ALGORITHMS.get(algo).cls.load(path, device="cpu", **kwargs)
-    except Exception as exc:  # zipfile, pickle, torch and SB3 errors alike
+        return get_engine(engine).algo_class(algo).load(path, device="cpu", **kwargs)
+    except VisrewardError:
+        raise
+    except Exception as exc:  # zipfile, pickle, torch, JAX and SB3 errors alike
         raise CheckpointError(
             f"model {str(path)!r} cannot be loaded as a {algo} model "
             f"({type(exc).__name__}: {exc}); is it truncated or from another algorithm?"

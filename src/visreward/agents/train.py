@@ -26,15 +26,17 @@ import torch
 from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
-from visreward.agents.algos import ALGORITHMS, build_model, check_hyperparams, hyperparams
+from visreward.agents.algos import build_model, check_hyperparams, hyperparams
 from visreward.agents.callbacks import Checkpoint, LearningCurve, RewardHealth, truncate_csv
 from visreward.agents.checkpoints import CheckpointRef, load_latest, save_checkpoint
+from visreward.agents.engines import get_engine
 from visreward.agents.spec import CURVE_SEED, RunSpec, env_factory, load_classifier, make_vec_env
 from visreward.errors import ConfigError
 from visreward.io import atomic_path, ensure_dir, write_json_atomic
 from visreward.locks import FolderLock
 from visreward.provenance import provenance
 from visreward.rewards import get_reward
+from visreward.rewards.base import FrameClassifier
 from visreward.tasks import get_task
 
 
@@ -122,13 +124,21 @@ def train_run(
     out = Path(out)
     get_task(spec.task, threshold=spec.threshold)
     params = hyperparams(spec.algo, spec.task, spec.overrides)
-    check_hyperparams(spec.algo, params)
+    engine = get_engine(spec.engine)
+    if torch_threads:
+        engine.set_threads(torch_threads)  # before the engine's first import (XLA's flags)
+    check_hyperparams(spec.algo, params, spec.engine)
     vec_kind = params.get("vec_env", "dummy")
     if vec_kind not in ("dummy", "subproc"):
         raise ConfigError(f"vec_env must be 'dummy' or 'subproc', got {vec_kind!r}")
+    if torch_threads:
+        torch.set_num_threads(torch_threads)
+    # fail early on a bad checkpoint, before the run folder is made; its engine is built
+    # here, with the threads just set, so that the ONNX export is not timed as training
+    classifier = load_classifier(spec)
     ensure_dir(out, "run folder")
     with FolderLock(out, "run folder", wait=lock_wait):
-        return _train_locked(spec, out, params, resume, n_envs, torch_threads, verbose, command)
+        return _train_locked(spec, out, params, classifier, resume, n_envs, verbose, command)
 
 
 def _check_folder(spec: RunSpec, out: Path, resume: bool) -> dict[str, Any] | None:
@@ -161,18 +171,13 @@ def _train_locked(
     spec: RunSpec,
     out: Path,
     params: dict[str, Any],
+    classifier: FrameClassifier | None,
     resume: bool,
     n_envs: int | None,
-    torch_threads: int | None,
     verbose: int,
     command: list[str] | None,
 ) -> dict[str, Any]:
     task = get_task(spec.task, threshold=spec.threshold)
-    if torch_threads:
-        torch.set_num_threads(torch_threads)
-    # fail early on a bad checkpoint; its engine is built here, with the threads just set,
-    # so that the ONNX export is not timed as training
-    classifier = load_classifier(spec)
     finished = _check_folder(spec, out, resume)
     if finished is not None:
         return finished
@@ -190,10 +195,10 @@ def _train_locked(
     n = int(n_envs or params.get("n_envs", 1))
     # subproc: each env steps and renders in its own process (the classifier stays here)
     venv = make_vec_env(spec, n, classifier, subprocess=params.get("vec_env") == "subproc")
-    algo = ALGORITHMS.get(spec.algo)
+    cls = get_engine(spec.engine).algo_class(spec.algo)
 
     def load(ref: CheckpointRef) -> Any:
-        m = algo.cls.load(ref.model, env=venv, device="cpu")
+        m = cls.load(ref.model, env=venv, device="cpu")
         if isinstance(m, OffPolicyAlgorithm) and ref.buffer.exists():
             m.load_replay_buffer(ref.buffer)
         return m
@@ -207,7 +212,9 @@ def _train_locked(
         for name in ("curve.csv", "health.csv"):
             truncate_csv(out / name, start_steps)
     else:
-        model = build_model(spec.algo, venv, params, spec.seed, str(out / "tb"), verbose)
+        model = build_model(
+            spec.algo, venv, params, spec.seed, str(out / "tb"), verbose, spec.engine
+        )
         for name in ("curve.csv", "health.csv"):
             (out / name).unlink(missing_ok=True)
 
