@@ -3,8 +3,9 @@
 Runs of one grid differ in cost by two orders of magnitude (PPO trains at ~2000 steps/s,
 SAC with a visual reward at ~50), so the time left is the sum of each remaining run's
 expected cost, not the elapsed time per finished run. A run's cost is its steps over the
-median steps/s of the finished runs most like it (same task, algorithm and reward kind;
-else the same algorithm and reward kind on any task; else any run), plus its test episodes
+median steps/s of the finished runs most like it (same engine, task, algorithm and reward
+kind; else the same engine, algorithm and kind on any task; then the same on any engine;
+else any run), plus its test episodes
 at their measured ms/step. Medians, because a run that shared the machine with other work
 (or was paused) measures a speed far from the rest.
 """
@@ -20,12 +21,15 @@ from visreward.agents.spec import RunSpec
 from visreward.rewards import get_reward
 from visreward.tasks import get_task
 
-Key = tuple[str, str, str]
+Key = tuple[str, str, str, str]
 
 
-def _keys(task: str, algo: str, reward: str) -> list[Key]:
+def _keys(task: str, algo: str, reward: str, engine: str = "sb3") -> list[Key]:
+    """Classes of like runs, most alike first: the same engine, task, algorithm and
+    reward kind; the same engine on any task; then any engine."""
     kind = "visual" if get_reward(reward).visual else "oracle"
-    return [(task, algo, kind), ("*", algo, kind), ("*", "*", "*")]
+    return [(engine, task, algo, kind), (engine, "*", algo, kind), ("*", task, algo, kind),
+            ("*", "*", algo, kind), ("*", "*", "*", "*")]
 
 
 class CostModel:
@@ -45,14 +49,14 @@ class CostModel:
         if not spec or not sps or sps <= 0:
             return
         test_ms = (result.get("eval") or {}).get("test_ms_per_step")
-        for key in _keys(spec["task"], spec["algo"], spec["reward"]):
+        for key in _keys(spec["task"], spec["algo"], spec["reward"], spec.get("engine", "sb3")):
             self._speed[key].append(float(sps))
             if test_ms is not None:
                 self._test_ms[key].append(float(test_ms))
 
     def seconds(self, spec: RunSpec) -> float | None:
         """Expected seconds of ``spec``, or None before any run has finished."""
-        for key in _keys(spec.task, spec.algo, spec.reward):
+        for key in _keys(spec.task, spec.algo, spec.reward, spec.engine):
             if self._speed.get(key):
                 test_ms = statistics.median(self._test_ms[key]) if self._test_ms[key] else 0.0
                 test_s = self.eval_episodes * get_task(spec.task).episode_steps * test_ms / 1e3
