@@ -1,20 +1,33 @@
 """The on-disk demonstration format (HDF5, laid out like robomimic's) and its validation.
 
-Layout of a file (``FORMAT_NAME``, version ``FORMAT_VERSION``)::
+Layout of a file (``FORMAT_NAME``, version 1 or 2, see below)::
 
     /                      attrs: format, format_version, task (JSON), created_by (JSON:
-                           package versions, git commit), seed, config (JSON)
+                           package versions, git commit), seed, config (JSON),
+                           labelled (bool; absent in older files: True)
     /data                  attrs: total (frames), num_episodes
-    /data/demo_0           attrs: seed, kind ("expert" | "random" | "noisy-expert"),
-                                  success (episode-level), length (episode length)
+    /data/demo_0           attrs: seed (-1: none), kind ("expert" | "random" |
+                                  "noisy-expert" | "recorded"), success (episode-level),
+                                  length (episode length), name (optional, e.g. a video's
+                                  file name; absent: "demo_<i>")
         frames     (T, H, W, 3) uint8   RGB after each step (the state the step produced)
-        success    (T,) bool            oracle success label per frame (measure < threshold)
+        success    (T,) bool            success label per frame: the oracle's (measure <
+                                        threshold) unless relabelled; a person's in
+                                        recorded episodes
         progress   (T,) float32         task progress t / (T - 1), the T-CNN's target
-        measures   (T,) float64         oracle measure after each step
-        states     (T, S) float64       flat observation after each step
-        actions    (T, A) float32       action of each step
-        dense      (T,) float32         oracle dense reward
-        sparse     (T,) float32         oracle sparse reward
+        measures   (T,) float64         oracle measure after each step      [oracle]
+        states     (T, S) float64       flat observation after each step    [oracle]
+        actions    (T, A) float32       action of each step                 [oracle]
+        dense      (T,) float32         oracle dense reward                 [oracle]
+        sparse     (T,) float32         oracle sparse reward                [oracle]
+
+Versions: a simulator episode (kinds "expert", "random", "noisy-expert") holds every array.
+A ``recorded`` episode (``visreward demos import``: a real robot's videos or frames) has no
+simulator, so its ``[oracle]`` arrays are absent (``None`` on :class:`Episode`); such a
+dataset's ``task`` says ``"source": "recorded"`` and ``"camera": null``. Version 2 allows
+absent arrays and the ``recorded`` kind; a file that needs neither is written as version 1
+(which it also is), so older visreward installs keep reading simulator datasets. Both
+versions are read.
 
 HDF5 was chosen over Minari because Minari stores observations per its space spec and has no
 place for per-frame labels and progress beside image frames; HDF5 is readable by h5py,
@@ -36,27 +49,41 @@ from visreward.errors import DatasetError
 from visreward.io import atomic_path
 
 FORMAT_NAME = "visreward-demos"
-FORMAT_VERSION = 1
-EPISODE_KINDS = ("expert", "random", "noisy-expert")
-_ARRAYS = ("frames", "success", "progress", "measures", "states", "actions", "dense", "sparse")
+FORMAT_VERSION = 2
+"""The newest version; :data:`READ_VERSIONS` are read."""
+READ_VERSIONS = (1, 2)
+SIMULATOR_KINDS = ("expert", "random", "noisy-expert")
+RECORDED = "recorded"
+"""The kind of an episode recorded outside a simulator (and a dataset ``task``'s source)."""
+EPISODE_KINDS = (*SIMULATOR_KINDS, RECORDED)
+_LABELS = ("frames", "success", "progress")
+ORACLE_ARRAYS = ("measures", "states", "actions", "dense", "sparse")
+"""Arrays that need the simulator: required in simulator episodes, optional in recorded ones."""
+_ARRAYS = (*_LABELS, *ORACLE_ARRAYS)
 
 
 @dataclass(frozen=True)
 class Episode:
-    """One recorded episode of T steps (arrays as in the module docstring)."""
+    """One recorded episode of T steps (arrays as in the module docstring).
+
+    The ``[oracle]`` arrays (:data:`ORACLE_ARRAYS`) are required for simulator kinds and
+    may be ``None`` for ``kind="recorded"``; ``seed`` is -1 where there is none; ``name``
+    ("" : ``demo_<i>`` in its dataset) identifies the episode in a labels file.
+    """
 
     frames: np.ndarray
     success: np.ndarray
     progress: np.ndarray
-    measures: np.ndarray
-    states: np.ndarray
-    actions: np.ndarray
-    dense: np.ndarray
-    sparse: np.ndarray
-    seed: int
+    measures: np.ndarray | None = None
+    states: np.ndarray | None = None
+    actions: np.ndarray | None = None
+    dense: np.ndarray | None = None
+    sparse: np.ndarray | None = None
+    seed: int = -1
     kind: str = "expert"
     episode_success: bool = False
     episode_length: int = 0
+    name: str = ""
 
     def __post_init__(self) -> None:
         t = len(self.frames)
@@ -65,12 +92,18 @@ class Episode:
                 f"episode frames must be (T, H, W, 3) uint8, got {self.frames.shape} "
                 f"{self.frames.dtype}"
             )
-        for name in _ARRAYS[1:]:
-            arr = getattr(self, name)
-            if len(arr) != t:
-                raise DatasetError(f"episode {name} has {len(arr)} rows, frames have {t}")
         if self.kind not in EPISODE_KINDS:
             raise DatasetError(f"episode kind {self.kind!r} is not one of {EPISODE_KINDS}")
+        for name in _ARRAYS[1:]:
+            arr = getattr(self, name)
+            if arr is None:
+                if name in _LABELS or self.kind != RECORDED:
+                    raise DatasetError(
+                        f"a {self.kind!r} episode needs {name!r} (only recorded episodes "
+                        f"may lack the simulator's arrays {ORACLE_ARRAYS})"
+                    )
+            elif len(arr) != t:
+                raise DatasetError(f"episode {name} has {len(arr)} rows, frames have {t}")
 
     def __len__(self) -> int:
         return len(self.frames)
@@ -110,6 +143,9 @@ class DemoDataset:
     seed: int
     created_by: dict[str, Any] = field(default_factory=dict)
     config: dict[str, Any] = field(default_factory=dict)
+    labelled: bool = True
+    """False for recordings imported without labels: every frame reads failure, and
+    :meth:`frame_set` (classifier training and scoring) refuses them until relabelled."""
 
     def __post_init__(self) -> None:
         if not self.episodes:
@@ -117,6 +153,16 @@ class DemoDataset:
         shapes = {e.frames.shape[1:] for e in self.episodes}
         if len(shapes) != 1:
             raise DatasetError(f"all episodes must share one frame shape, got {sorted(shapes)}")
+        kinds = {e.kind == RECORDED for e in self.episodes}
+        if kinds != {self.recorded}:
+            raise DatasetError(
+                "a recorded dataset (task source 'recorded') holds recorded episodes only, "
+                "and a simulator dataset none"
+            )
+        names = self.episode_names
+        if len(set(names)) != len(names):
+            dup = sorted({n for n in names if names.count(n) > 1})
+            raise DatasetError(f"episode names must be unique, {dup} repeat")
 
     @property
     def image_shape(self) -> tuple[int, ...]:
@@ -130,8 +176,25 @@ class DemoDataset:
     def camera(self) -> dict[str, Any] | None:
         return self.task.get("camera")
 
+    @property
+    def recorded(self) -> bool:
+        """Recorded outside a simulator (``visreward demos import``): no oracle, no camera;
+        its task is named by the user, not taken from the task registry."""
+        return self.task.get("source") == RECORDED
+
+    @property
+    def episode_names(self) -> list[str]:
+        """Each episode's ``name``, or ``demo_<i>`` for one without."""
+        return [e.name or f"demo_{i}" for i, e in enumerate(self.episodes)]
+
     def frame_set(self, kinds: Sequence[str] | None = None) -> FrameSet:
         """Stack the episodes (of the given kinds, default all) for classifier training."""
+        if not self.labelled:
+            raise DatasetError(
+                "this dataset has no success labels yet (imported without --labels): "
+                "label it (visreward demos label), then give it the labels "
+                "(visreward demos relabel)"
+            )
         eps = [(i, e) for i, e in enumerate(self.episodes) if kinds is None or e.kind in kinds]
         if not eps:
             raise DatasetError(f"no episodes of kinds {kinds} in this dataset")
@@ -163,9 +226,12 @@ def save_dataset(ds: DemoDataset, path: str | os.PathLike[str]) -> Path:
         raise DatasetError(f"output folder {str(parent)!r} does not exist")
     if not os.access(parent, os.W_OK):
         raise DatasetError(f"output folder {str(parent)!r} is not writable")
+    # (only recorded episodes may lack oracle arrays; only imports are unlabelled)
+    needs_v2 = ds.recorded or not ds.labelled
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
         f.attrs["format"] = FORMAT_NAME
-        f.attrs["format_version"] = FORMAT_VERSION
+        f.attrs["format_version"] = FORMAT_VERSION if needs_v2 else 1
+        f.attrs["labelled"] = bool(ds.labelled)
         f.attrs["task"] = json.dumps(ds.task)
         f.attrs["seed"] = ds.seed
         f.attrs["created_by"] = json.dumps(ds.created_by)
@@ -179,8 +245,12 @@ def save_dataset(ds: DemoDataset, path: str | os.PathLike[str]) -> Path:
             g.attrs["kind"] = e.kind
             g.attrs["success"] = bool(e.episode_success)
             g.attrs["length"] = int(e.episode_length)
+            if e.name:
+                g.attrs["name"] = e.name
             for name in _ARRAYS:
                 arr = getattr(e, name)
+                if arr is None:
+                    continue
                 comp = (
                     {"compression": "gzip", "compression_opts": 4} if name == "frames" else {}
                 )
@@ -210,10 +280,10 @@ def load_dataset(path: str | os.PathLike[str]) -> DemoDataset:
                 f"(format attribute {fmt!r}, expected {FORMAT_NAME!r})"
             )
         version = int(f.attrs.get("format_version", -1))
-        if version != FORMAT_VERSION:
+        if version not in READ_VERSIONS:
             raise DatasetError(
                 f"{str(path)!r} has format version {version}; this visreward "
-                f"reads version {FORMAT_VERSION}"
+                f"reads versions {', '.join(map(str, READ_VERSIONS))}"
             )
         try:
             data = f["data"]
@@ -221,7 +291,12 @@ def load_dataset(path: str | os.PathLike[str]) -> DemoDataset:
             episodes = []
             for i in range(n):
                 g = data[f"demo_{i}"]
-                arrays = {name: np.asarray(g[name][()]) for name in _ARRAYS}
+                # version 1 files hold every array: a missing one reads as damage there
+                arrays = {
+                    name: np.asarray(g[name][()])
+                    for name in _ARRAYS
+                    if version == 1 or name in _LABELS or name in g
+                }
                 episodes.append(
                     Episode(
                         **arrays,
@@ -229,6 +304,7 @@ def load_dataset(path: str | os.PathLike[str]) -> DemoDataset:
                         kind=str(g.attrs["kind"]),
                         episode_success=bool(g.attrs["success"]),
                         episode_length=int(g.attrs["length"]),
+                        name=str(g.attrs.get("name", "")),
                     )
                 )
             return DemoDataset(
@@ -237,6 +313,9 @@ def load_dataset(path: str | os.PathLike[str]) -> DemoDataset:
                 seed=int(f.attrs["seed"]),
                 created_by=json.loads(f.attrs["created_by"]),
                 config=json.loads(f.attrs["config"]),
+                labelled=bool(f.attrs.get("labelled", True)),
             )
         except (KeyError, OSError, ValueError) as exc:
             raise DatasetError(f"{str(path)!r} is damaged or incomplete: {exc}") from None
+        except DatasetError as exc:
+            raise DatasetError(f"{str(path)!r}: {exc}") from None
