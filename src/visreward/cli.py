@@ -116,6 +116,52 @@ def _cmd_demos_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_demos_import(args: argparse.Namespace) -> int:
+    from visreward.demos.dataset import save_dataset
+    from visreward.demos.importer import import_recordings
+
+    out = _writable_target(args.out)
+    ds = import_recordings(args.src, args.task, args.labels, fit=args.fit)
+    save_dataset(ds, out)
+    frames = sum(len(e) for e in ds.episodes)
+    pos = sum(int(e.success.sum()) for e in ds.episodes)
+    labels = f"{pos} labelled success" if ds.labelled else "unlabelled"
+    print(f"wrote {out}: {len(ds.episodes)} recorded episodes, {frames} frames ({labels})")
+    return 0
+
+
+def _cmd_demos_label(args: argparse.Namespace) -> int:
+    from visreward.demos.dataset import load_dataset
+    from visreward.demos.label import write_label_page
+
+    ds = load_dataset(args.path)
+    clf = None
+    if args.classifier:
+        from visreward.classifiers import SuccessClassifier
+
+        clf = SuccessClassifier.load(args.classifier)
+    out = _writable_target(args.out or str(Path(args.path).with_suffix(".html")))
+    write_label_page(ds, out, clf, dataset_name=Path(args.path).name,
+                     classifier_name=Path(args.classifier).name if args.classifier else "")
+    print(f"wrote {out}: open it in a browser, label, and save the labels file")
+    return 0
+
+
+def _cmd_demos_relabel(args: argparse.Namespace) -> int:
+    from visreward.demos.dataset import load_dataset, save_dataset
+    from visreward.demos.labels import read_labels, relabel, relabel_target
+
+    ds = load_dataset(args.path)
+    labels = read_labels(args.labels)
+    out = _writable_target(args.out or str(relabel_target(args.path)))
+    new = relabel(ds, labels, args.labels, source=args.path)
+    save_dataset(new, out)
+    pos = sum(int(e.success.sum()) for e in new.episodes)
+    frames = sum(len(e) for e in new.episodes)
+    print(f"wrote {out}: {len(new.episodes)} episodes, {frames} frames ({pos} labelled success)")
+    return 0
+
+
 # -- agents -----------------------------------------------------------------------------
 def _cmd_train(args: argparse.Namespace) -> int:
     from visreward.agents import RunSpec, parse_overrides
@@ -133,6 +179,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         eval_episodes=args.eval_episodes,
         checkpoint_every=args.checkpoint_every,
         threshold=args.threshold,
+        engine=args.engine,
     )
     result = train_run(
         spec,
@@ -187,13 +234,14 @@ def _cmd_classifier_train(args: argparse.Namespace) -> int:
     from visreward.demos.dataset import load_dataset
     from visreward.tasks import get_task
 
-    task = get_task(args.task)
-    out = _writable_target(args.out)
     train, test = load_dataset(args.train), load_dataset(args.test)
+    # recorded demos (`demos import`) name their own task: no registered task is needed
+    task_name = args.task if train.recorded else get_task(args.task).name
+    out = _writable_target(args.out)
     for name, ds in (("--train", train), ("--test", test)):
-        if ds.task_name != task.name:
+        if ds.task_name != task_name:
             raise VisrewardError(
-                f"{name} demonstrations are of task {ds.task_name!r}, not {task.name!r}"
+                f"{name} demonstrations are of task {ds.task_name!r}, not {task_name!r}"
             )
     clf, _hist = train_classifier(train, args.arch, **parse_overrides(args.set))
     clf.save(out)
@@ -202,7 +250,7 @@ def _cmd_classifier_train(args: argparse.Namespace) -> int:
     from visreward.io import write_json_atomic
 
     write_json_atomic(out.with_suffix(".json"), metrics)
-    write_table2({task.name: {clf.arch: metrics}}, out.with_suffix(".md"))
+    write_table2({task_name: {clf.arch: metrics}}, out.with_suffix(".md"))
     keys = ("accuracy", "precision", "recall", "f1", "roc_auc", "pr_auc", "brier", "ece")
     print(json.dumps({k: metrics.get(k) for k in keys}, indent=2))
     print(f"wrote {out}, {out.with_suffix('.json')}, {out.with_suffix('.md')}")
@@ -265,6 +313,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = argparse.ArgumentParser(prog="visreward", description=__doc__)
     p.add_argument("--version", action="version", version=f"visreward {__version__}")
+    p.add_argument(
+        "--plugin",
+        action="append",
+        default=[],
+        metavar="MODULE",
+        help="import a module (name, module:function or .py path) that registers tasks of "
+        "your own, before the command; repeatable (also: VISREWARD_PLUGINS=a,b)",
+    )
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("tasks", help="list the registered tasks")
@@ -300,6 +356,36 @@ def build_parser() -> argparse.ArgumentParser:
     inf = dsub.add_parser("info", help="print a dataset's metadata")
     inf.add_argument("path")
     inf.set_defaults(func=_cmd_demos_info)
+    im = dsub.add_parser(
+        "import", help="turn your own videos or frame folders into a dataset (docs/own_robot.md)"
+    )
+    im.add_argument("src", help="a folder of videos, or of frame folders (one per episode)")
+    im.add_argument("--task", required=True, help="your task's name (need not be registered)")
+    im.add_argument(
+        "--labels", default=None,
+        help="labels file (JSON, visreward-labels v1); without it the dataset is unlabelled",
+    )
+    im.add_argument(
+        "--fit", choices=("error", "resize", "center-crop"), default="error",
+        help="frames not 160x160: refuse (default), resize whole, or crop the centred "
+        "square and resize",
+    )
+    im.add_argument("--out", required=True, help="output .h5 file")
+    im.set_defaults(func=_cmd_demos_import)
+    lb = dsub.add_parser("label", help="write a self-contained HTML page to label episodes")
+    lb.add_argument("path")
+    lb.add_argument("--out", default=None, help="HTML path (default: beside the dataset)")
+    lb.add_argument("--classifier", default=None, help="checkpoint whose P(success) is shown")
+    lb.set_defaults(func=_cmd_demos_label)
+    rl = dsub.add_parser("relabel", help="give a dataset the success labels of a labels file")
+    rl.add_argument("path")
+    rl.add_argument("labels", help="labels file (JSON, as saved by the labelling page)")
+    rl.add_argument(
+        "--out", default=None,
+        help="output .h5 (default: NAME-relabelled.h5 beside it; the input is replaced "
+        "only when --out names it)",
+    )
+    rl.set_defaults(func=_cmd_demos_relabel)
     t = sub.add_parser("train", help="train one agent (task x algorithm x reward x seed)")
     t.add_argument("--task", required=True)
     t.add_argument("--algo", required=True, help="ddpg, td3, sac or ppo")
@@ -318,8 +404,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--eval-episodes", type=_positive_int, default=10)
     t.add_argument("--checkpoint-every", type=_positive_int, default=10000)
     t.add_argument("--threshold", type=float, default=None)
-    t.add_argument("--torch-threads", type=_positive_int, default=1,
-                   help="PyTorch threads (1 is fastest for SB3's small networks)")
+    t.add_argument("--engine", default="sb3", help="training engine: sb3 (PyTorch) or sbx (JAX)")
+    t.add_argument("--threads", "--torch-threads", dest="torch_threads", type=_positive_int,
+                   default=1, help="PyTorch / XLA threads (1 is fastest for small networks)")
     t.add_argument("--quiet", action="store_true")
     t.add_argument("set", nargs="*", metavar="key=value", help="hyperparameter overrides")
     t.set_defaults(func=_cmd_train)
@@ -385,6 +472,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     func: Handler = args.func
     try:
+        from visreward.plugins import load_plugins
+
+        load_plugins(args.plugin)
         return func(args)
     except VisrewardError as exc:
         print(f"visreward: error: {exc}", file=sys.stderr)

@@ -45,5 +45,10 @@ class SetupError(VisrewardError):
     """The installation cannot run visreward (e.g. an incompatible MuJoCo)."""
 
 
+class PluginError(VisrewardError):
+    """A plugin (``--plugin``, ``VISREWARD_PLUGINS``, a study's ``plugins:``, an entry point)
+    cannot be found or fails to import; the message names it and the import error."""
+
+
 class StoreError(VisrewardError):
     """A stored file (result, checkpoint, lock) is damaged, locked, or not what it claims."""

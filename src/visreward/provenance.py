@@ -1,4 +1,4 @@
-"""What every result records about how it was made: package versions and git commit."""
+"""What every result records about how it was made: package versions, git commit, plugins."""
 
 from __future__ import annotations
 
@@ -58,7 +58,12 @@ def origin() -> dict[str, str]:
 
 
 def provenance() -> dict[str, Any]:
-    return {"versions": package_versions(), "git_commit": git_commit(), "written_by": origin()}
+    """Versions, commit, author, and the plugins loaded in this process (where a task of
+    one's own came from: see :mod:`visreward.plugins`)."""
+    from visreward.plugins import plugin_records
+
+    return {"versions": package_versions(), "git_commit": git_commit(), "written_by": origin(),
+            "plugins": plugin_records()}
 
 
 def foreign_origin(recorded: dict[str, Any] | None) -> str | None:

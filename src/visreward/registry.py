@@ -2,12 +2,41 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterator
+from contextlib import contextmanager
+from types import FrameType
 from typing import Generic, TypeVar
 
 from visreward.errors import UnknownNameError, VisrewardError
 
 T = TypeVar("T")
+
+_RECORDERS: list[list[tuple[str, str]]] = []
+
+
+@contextmanager
+def recording() -> Iterator[list[tuple[str, str]]]:
+    """Collect ``(kind, name)`` of every entry registered, in any registry, inside the block
+    (what a plugin registered, for its provenance), leaving out visreward's built-in entries,
+    which a plugin's first import of e.g. ``visreward.tasks`` registers."""
+    out: list[tuple[str, str]] = []
+    _RECORDERS.append(out)
+    try:
+        yield out
+    finally:
+        assert _RECORDERS[-1] is out
+        _RECORDERS.pop()
+
+
+def _builtin_registration() -> bool:
+    """Whether the module-level code that this registration runs in is visreward's own
+    (its built-in entries, registered when the module is first imported)."""
+    frame: FrameType | None = sys._getframe(2)
+    while frame is not None and frame.f_code.co_name != "<module>":
+        frame = frame.f_back
+    name = str(frame.f_globals.get("__name__", "")) if frame is not None else ""
+    return name == "visreward" or name.startswith("visreward.")
 
 
 class Registry(Generic[T]):
@@ -29,6 +58,9 @@ class Registry(Generic[T]):
         if name in self._entries and not overwrite:
             raise VisrewardError(f"{self.kind} {name!r} is already registered")
         self._entries[name] = entry
+        if _RECORDERS and not _builtin_registration():
+            for rec in _RECORDERS:
+                rec.append((self.kind, name))
 
     def get(self, name: str) -> T:
         try:

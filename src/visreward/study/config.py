@@ -46,6 +46,10 @@ class StudyConfig:
         backend: "local" or "ray"; workers: parallel runs (local).
         resources: per run, ``num_cpus`` and ``num_gpus`` (Ray).
         max_retries: Ray retries of a run whose worker or node died.
+        engine: the library that trains every run, ``sb3`` (PyTorch) or ``sbx`` (JAX).
+        plugins: modules of one's own (names, or ``.py`` paths taken from the current folder)
+            that register tasks and the like (:mod:`visreward.plugins`); imported before the
+            other names are checked, and in every worker.
     """
 
     name: str
@@ -70,6 +74,8 @@ class StudyConfig:
     workers: int = 1
     resources: dict[str, float] = field(default_factory=lambda: {"num_cpus": 1, "num_gpus": 0})
     max_retries: int = 2
+    engine: str = "sb3"
+    plugins: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         """Validate every field; one :class:`ConfigError` names every bad value."""
@@ -110,7 +116,7 @@ def _names(key: str, vals: Any, reg: Any) -> list[str]:
     return out
 
 
-def _check_overrides(ov: Any, algos: Any) -> list[str]:
+def _check_overrides(ov: Any, algos: Any, engine: str = "sb3") -> list[str]:
     from visreward.agents.algos import ALGORITHMS, check_hyperparams
 
     if not isinstance(ov, dict) or not all(isinstance(v, dict) for v in ov.values()):
@@ -121,10 +127,24 @@ def _check_overrides(ov: Any, algos: Any) -> list[str]:
             out.append(f"overrides: {UnknownNameError(ALGORITHMS.kind, str(algo), ALGORITHMS)}")
             continue
         try:
-            check_hyperparams(algo, params)
+            check_hyperparams(algo, params, engine)
         except ConfigError as exc:
             out.append(f"overrides[{algo!r}]: {exc}")
     return out
+
+
+def _check_plugins(plugins: Any) -> list[str]:
+    """Errors for ``plugins``, which are imported here (an import error is named)."""
+    from visreward.errors import PluginError
+    from visreward.plugins import load_plugins
+
+    if not isinstance(plugins, (list, tuple)) or not all(isinstance(p, str) for p in plugins):
+        return [f"plugins must be a list of module names or .py paths, got {plugins!r}"]
+    try:
+        load_plugins(plugins, source="study config")
+    except PluginError as exc:
+        return [f"plugins: {exc}"]
+    return []
 
 
 def _check(c: StudyConfig) -> list[str]:
@@ -133,7 +153,7 @@ def _check(c: StudyConfig) -> list[str]:
     from visreward.rewards import REWARDS
     from visreward.tasks import TASKS
 
-    errors: list[str] = []
+    errors: list[str] = _check_plugins(c.plugins)  # first: they may register tasks
     if not isinstance(c.name, str) or not c.name or c.name.startswith(".") or not set(
         c.name
     ) <= NAME_CHARS:
@@ -171,6 +191,12 @@ def _check(c: StudyConfig) -> list[str]:
         v = getattr(c, key)
         if not _is_int(v) or v < 0:
             errors.append(f"{key} must be an integer >= 0, got {v!r}")
+    from visreward.agents.engines import ENGINES
+
+    if c.engine not in ENGINES:
+        errors.append(f"engine: {UnknownNameError(ENGINES.kind, str(c.engine), ENGINES)}")
+    else:
+        errors += _check_overrides(c.overrides, c.algorithms, c.engine)
     if c.backend not in BACKENDS:
         errors.append(f"backend must be one of {', '.join(BACKENDS)}, got {c.backend!r}")
     rcs, trained = c.reward_classifiers, c.classifiers
@@ -185,7 +211,6 @@ def _check(c: StudyConfig) -> list[str]:
                 )
     if not isinstance(c.classifier_train, dict):
         errors.append(f"classifier_train must be a mapping, got {c.classifier_train!r}")
-    errors += _check_overrides(c.overrides, c.algorithms)
     res = c.resources
     if not isinstance(res, dict) or set(res) - {"num_cpus", "num_gpus"}:
         errors.append(f"resources takes num_cpus and num_gpus, got {res!r}")
@@ -211,9 +236,15 @@ def parse_config(d: Any, source: str = "<dict>") -> StudyConfig:
         if key not in d:
             errors.append(f"missing key {key!r}")
     kwargs = {k: v for k, v in d.items() if k in known}
-    for key in ("tasks", "algorithms", "rewards", "seeds", "classifiers", "reward_classifiers"):
+    for key in ("tasks", "algorithms", "rewards", "seeds", "classifiers", "reward_classifiers",
+                "plugins"):
         if isinstance(kwargs.get(key), list):
             kwargs[key] = tuple(kwargs[key])
+    plugins = kwargs.get("plugins")
+    if isinstance(plugins, tuple) and all(isinstance(p, str) for p in plugins):
+        from visreward.plugins import canonical
+
+        kwargs["plugins"] = tuple(canonical(p) for p in plugins)  # a .py path made absolute
     cfg = None
     if not any(e.startswith("missing key") for e in errors):
         try:

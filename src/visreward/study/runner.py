@@ -17,6 +17,7 @@ from visreward.agents.spec import RunSpec
 from visreward.errors import VisrewardError
 from visreward.io import ensure_dir, write_json_atomic
 from visreward.locks import FolderLock
+from visreward.plugins import for_workers
 from visreward.provenance import provenance
 from visreward.rewards import get_reward
 from visreward.study.backends import make_backend, threads_per_worker
@@ -55,6 +56,7 @@ def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
                                 eval_episodes=cfg.curve_episodes,
                                 checkpoint_every=min(cfg.checkpoint_every, cfg.steps[task]),
                                 tag=arch or "",
+                                engine=cfg.engine,
                             )
                         )
     return specs
@@ -331,6 +333,7 @@ def _run_locked(cfg: StudyConfig, store: Store, be: Any, backend: str, workers: 
             "eval_episodes": cfg.eval_episodes,
             "torch_threads": threads_per_worker(workers),
             "digest": digests[s.slug],
+            **for_workers(),  # the worker imports the driver's plugins first
         }
         for s in todo
     ]

@@ -16,15 +16,24 @@ def execute_run(item: dict[str, Any]) -> dict[str, Any]:
     """Train (resuming from any checkpoint), evaluate and write ``result.json`` last.
 
     ``item``: ``spec`` (RunSpec dict), ``run_dir``, ``root``, ``eval_episodes``,
-    ``torch_threads``, ``digest``. The run folder is locked for the whole unit. A run whose
+    ``torch_threads``, ``digest``, ``plugins`` and ``plugin_path`` (the driver's plugins,
+    imported before anything else: :func:`visreward.plugins.for_workers`). The run folder
+    is locked for the whole unit. A run whose
     ``result.json`` exists (and is sound) is returned as is, so no finished run is redone;
     a damaged one (e.g. zero bytes after a power loss) is kept aside and the run resumed.
     """
     threads = int(item.get("torch_threads") or 1)
     os.environ.setdefault("OMP_NUM_THREADS", str(threads))
+    from visreward.agents.engines import set_xla_threads
+
+    set_xla_threads(threads)  # before JAX's first import, for runs on the sbx engine
     import torch
 
     torch.set_num_threads(threads)
+    from visreward.plugins import load_plugins
+
+    load_plugins(item.get("plugins", ()), source="work item",
+                 search_path=item.get("plugin_path", ()))
     from visreward.agents.evaluate import evaluate_run
     from visreward.agents.spec import RunSpec
     from visreward.agents.train import train_run
@@ -54,8 +63,10 @@ def execute_run(item: dict[str, Any]) -> dict[str, Any]:
             "spec": spec.to_dict(),
             "slug": spec.slug,
             "train": train,
-            "eval": {k: v for k, v in ev.items() if k not in ("versions", "git_commit")},
+            "eval": {k: v for k, v in ev.items()
+                     if k not in ("versions", "git_commit", "plugins")},
             "versions": ev["versions"],
+            "plugins": ev.get("plugins", []),
             "digest": item.get("digest", ""),
             "git_commit": ev["git_commit"],
         }

@@ -24,10 +24,14 @@ from visreward.errors import ConfigError
 from visreward.tasks.camera import IMAGE_SIZE, CameraSpec
 
 EPISODE_STEPS = 100
-"""Every episode lasts this many steps, with no early termination (as in the paper)."""
+"""Every episode lasts this many steps, with no early termination (as in the paper): an env
+that terminates holds its terminal state to the end (see :mod:`visreward.tasks.termination`)."""
 
 SUCCESS_WINDOW = 10
 """An episode succeeds when the mean measure over its last this-many steps is below threshold."""
+
+RENDER_FITS = ("resize", "center-crop")
+"""The ways a task may declare to fit frames of another size (``Task.render_fit``)."""
 
 
 class Expert(Protocol):
@@ -78,6 +82,10 @@ class Task:
         revision: the version of the task's definition; bump it when a change alters what
             the env does (goals, dynamics), so that stored demos, classifiers and runs made
             under the old definition are redone rather than reused.
+        render_fit: how frames of another size than :attr:`image_shape` are brought to it:
+            ``"resize"`` (scale the whole frame), ``"center-crop"`` (the largest centred
+            square, scaled) or ``None``: a frame of another size is an error naming it.
+            See :func:`visreward.tasks.rendering.fit_frame`.
     """
 
     name: str
@@ -93,8 +101,14 @@ class Task:
     setup: Callable[[gym.Env], gym.Env | None] | None = None
     xray: bool = False
     revision: int = 1
+    render_fit: str | None = None
 
     def __post_init__(self) -> None:
+        if self.render_fit is not None and self.render_fit not in RENDER_FITS:
+            raise ConfigError(
+                f"task {self.name!r}: render_fit must be one of {', '.join(RENDER_FITS)} or "
+                f"None, got {self.render_fit!r}"
+            )
         if not self.threshold > 0:
             raise ConfigError(f"task {self.name!r}: threshold must be > 0, got {self.threshold}")
         if self.episode_steps < SUCCESS_WINDOW:
@@ -105,8 +119,11 @@ class Task:
 
     # -- environment -------------------------------------------------------------------
     def make_env(self, render: bool = True) -> gym.Env:
-        """A fresh env: ``episode_steps`` long, rendering 160x160 RGB frames if ``render``."""
-        from visreward.tasks.rendering import make_render_cheap
+        """A fresh env: ``episode_steps`` long (an env that terminates early holds its
+        terminal state to the end: :class:`~visreward.tasks.termination.HoldTerminalState`),
+        rendering 160x160 RGB frames if ``render`` (fitted as ``render_fit`` says)."""
+        from visreward.tasks.rendering import make_render_cheap, set_render_fit
+        from visreward.tasks.termination import HoldTerminalState
 
         kwargs: dict[str, Any] = dict(self.env_kwargs)
         if render:
@@ -124,6 +141,9 @@ class Task:
             make_render_cheap(model)
         if self.setup is not None:
             env = self.setup(env) or env
+        env = HoldTerminalState(env, self.episode_steps)
+        if render:
+            set_render_fit(env, self.name, self.image_shape[:2], self.render_fit)
         if render and self.xray and self.goal_markers:
             from visreward.tasks.rendering import enable_xray
 
@@ -162,6 +182,7 @@ class Task:
             "camera": None if self.camera is None else self.camera.to_dict(),
             "xray": self.xray,
             "revision": self.revision,
+            "render_fit": self.render_fit,
         }
 
     @property

@@ -24,6 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from visreward.errors import ConfigError
+
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 
@@ -209,27 +211,74 @@ def xray_pixels(env: Any) -> int:
     return int(mask.sum())
 
 
+FIT_ATTR = "_visreward_fit"
+"""Attribute of the unwrapped env holding ``(task name, (H, W), render_fit)``, set by
+``Task.make_env``: :func:`render_rgb` checks (and fits) every frame to that size."""
+
+def set_render_fit(env: Any, task: str, size: tuple[int, int], fit: str | None) -> None:
+    """Make :func:`render_rgb` give ``size`` (H, W) frames of ``env``: as rendered, else
+    fitted by ``fit``, else a :class:`~visreward.errors.ConfigError` naming the size."""
+    setattr(env.unwrapped, FIT_ATTR, (task, (int(size[0]), int(size[1])), fit))
+
+
+def fit_frame(
+    frame: np.ndarray, size: tuple[int, int], fit: str | None, task: str = ""
+) -> np.ndarray:
+    """``frame`` (h, w, 3) uint8 at ``size`` (H, W).
+
+    ``fit``: ``"resize"`` scales the whole frame (bilinear; the aspect ratio changes unless
+    h/w = H/W); ``"center-crop"`` cuts the largest centred region of the target's aspect
+    ratio, then scales it (the aspect ratio is kept, the sides are lost); ``None`` accepts
+    only frames already at ``size``.
+    """
+    h, w = frame.shape[:2]
+    if (h, w) == size:
+        return frame
+    if fit is None:
+        raise ConfigError(
+            f"task {task!r} renders {h}x{w} frames (height x width), not the {size[0]}x"
+            f"{size[1]} that classifiers take; declare how to fit them: "
+            f"Task(..., render_fit='resize') or render_fit='center-crop'"
+        )
+    if fit == "center-crop":
+        ch, cw = min(h, w * size[0] // size[1]), min(w, h * size[1] // size[0])
+        top, left = (h - ch) // 2, (w - cw) // 2
+        frame = frame[top:top + ch, left:left + cw]
+        if frame.shape[:2] == size:
+            return np.ascontiguousarray(frame)
+    from PIL import Image
+
+    img = Image.fromarray(np.ascontiguousarray(frame))
+    return np.asarray(img.resize((size[1], size[0]), Image.Resampling.BILINEAR))
+
+
 def render_rgb(env: Any) -> np.ndarray:
     """Render one RGB frame (H, W, 3) uint8 of ``env`` (MuJoCo or not), context-safe.
 
     For MuJoCo envs this draws the env's own offscreen viewer (its camera, size and scene
     options, so the frame equals ``env.render()``) but reads back only the colour buffer:
-    Gymnasium also reads depth, ~0.3 ms a frame.
+    Gymnasium also reads depth, ~0.3 ms a frame. An env made by ``Task.make_env`` gives
+    frames of the task's size, fitted as its ``render_fit`` says (see :func:`fit_frame`).
     """
+    fit = getattr(env.unwrapped, FIT_ATTR, None)
     if not hasattr(env.unwrapped, "mujoco_renderer"):
         with _cached_image_loads():
             frame = env.unwrapped.render()
         if frame is None:
             raise RuntimeError("env.render() returned None: make the env with "
                                "render_mode='rgb_array'")
-        return np.ascontiguousarray(frame, dtype=np.uint8)
-    v, rgb = _draw(env)
-    discs = _xray_discs(env, v)
-    if discs:
-        alpha = getattr(env.unwrapped, XRAY_ATTR)[1]
-        for rows, cols, inside, colour in discs:
-            box = rgb[rows, cols]
-            box[inside] = np.rint((1.0 - alpha) * box[inside] + alpha * colour)
+        rgb = np.ascontiguousarray(frame, dtype=np.uint8)
+    else:
+        v, rgb = _draw(env)
+        discs = _xray_discs(env, v)
+        if discs:
+            alpha = getattr(env.unwrapped, XRAY_ATTR)[1]
+            for rows, cols, inside, colour in discs:
+                box = rgb[rows, cols]
+                box[inside] = np.rint((1.0 - alpha) * box[inside] + alpha * colour)
+    if fit is not None:
+        task, size, how = fit
+        rgb = fit_frame(rgb, size, how, task)
     return rgb
 
 
