@@ -94,22 +94,15 @@ def find_recordings(src: str | os.PathLike[str]) -> list[Recording]:
 
 
 def fit_frame(frame: np.ndarray, fit: str, where: str) -> np.ndarray:
-    """(H, W, 3) uint8 -> (160, 160, 3) uint8 by ``fit`` (see the module docstring)."""
+    """(H, W, 3) uint8 -> (160, 160, 3) uint8 by ``fit`` (see the module docstring); the
+    same fitting as a task's ``render_fit`` (:func:`visreward.tasks.rendering.fit_frame`)."""
+    from visreward.tasks.rendering import fit_frame as fit_render
+
     h, w = frame.shape[:2]
-    if (h, w) == (IMAGE_SIZE, IMAGE_SIZE):
-        return frame
-    if fit == "error":
+    if (h, w) != (IMAGE_SIZE, IMAGE_SIZE) and fit == "error":
         raise DatasetError(f"{where} is {w}x{h} (width x height), not {IMAGE_SIZE}x"
                            f"{IMAGE_SIZE}: pass --fit resize or --fit center-crop to convert")
-    from PIL import Image
-
-    img = Image.fromarray(frame)
-    if fit == "center-crop":
-        side = min(h, w)
-        left, top = (w - side) // 2, (h - side) // 2
-        img = img.crop((left, top, left + side, top + side))
-    img = img.resize((IMAGE_SIZE, IMAGE_SIZE), Image.Resampling.BILINEAR)
-    return np.asarray(img, dtype=np.uint8)
+    return fit_render(frame, (IMAGE_SIZE, IMAGE_SIZE), None if fit == "error" else fit)
 
 
 def _video_frames(path: Path) -> Iterator[np.ndarray]:
