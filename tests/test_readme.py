@@ -22,7 +22,7 @@ from typing import Any
 import pytest
 
 README = Path(__file__).resolve().parents[1] / "README.md"
-MIN_COMMANDS = 10  # the README held 10 visreward commands when this test was written
+MIN_COMMANDS = 25  # the README held 25 visreward commands when this count was last raised
 TIMEOUT_S = 600
 TAIL = 4000
 
@@ -130,8 +130,24 @@ def _study_overrides(config: str, cwd: Path) -> list[str]:
     return out
 
 
+GLOBAL_OPTIONS = ("--plugin",)  # options of `visreward` itself, before the subcommand
+
+
 def tiny(args: list[str], cwd: Path) -> list[str]:
-    """``args`` with its budgets made tiny; nothing else changes."""
+    """``args`` with its budgets made tiny; nothing else changes (global options such as
+    ``--plugin X`` stay in front)."""
+    head: list[str] = []
+    while len(args) >= 2 and args[0] in GLOBAL_OPTIONS:
+        head, args = [*head, *args[:2]], args[2:]
+    if head:
+        from visreward.plugins import load_plugins
+
+        plugins = [str(cwd / v) if v.endswith(".py") else v for v in head[1::2]]
+        load_plugins(plugins, source="README")  # so this process can read the config too
+    return [*head, *_tiny(args, cwd)]
+
+
+def _tiny(args: list[str], cwd: Path) -> list[str]:
     cmd = tuple(args[:2])
     if args[:1] == ["train"]:
         steps = lambda v: str(tiny_steps(int(v)))  # noqa: E731
@@ -170,7 +186,27 @@ def _id(i: int, args: list[str]) -> str:
 
 @pytest.fixture(scope="module")
 def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return tmp_path_factory.mktemp("readme")
+    """The README's commands run from a checkout's root: ``examples/`` is there, and so is
+    what a user of "Your own robot" brings (recordings, a test set's labels, and the labels
+    file the labelling page saves, which a person makes by hand)."""
+    import json
+    import shutil
+
+    from tests.demos.recordings import square_frames, write_video
+
+    root = tmp_path_factory.mktemp("readme")
+    shutil.copytree(README.parent / "examples", root / "examples")
+    firsts = {"grasp_01": 6, "grasp_02": 4, "grasp_03": None}
+    for folder in ("recordings", "test-recordings"):
+        (root / folder).mkdir()
+        for name, first in firsts.items():  # 200x150: the README imports with --fit
+            write_video(root / folder / f"{name}.mp4",
+                        square_frames(12, width=200, height=150, first_success=first))
+    labels = {"format": "visreward-labels", "version": 1,
+              "episodes": {n: {"first_success": k} for n, k in firsts.items()}}
+    for name in ("test-labels.json", "my-grasp-raw-labels.json"):
+        (root / name).write_text(json.dumps(labels))
+    return root
 
 
 def test_readme_commands_found() -> None:

@@ -127,7 +127,7 @@ class FolderLock:
         self._key = ""
 
     def __enter__(self) -> FolderLock:
-        return self.acquire()
+        return self if self._key else self.acquire()  # `with lock.acquire():` holds it once
 
     def __exit__(
         self,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -10,6 +11,18 @@ from typing import Any
 LOCK_WAIT_S = 24 * 3600.0
 """How long a unit waits for its run folder's lock: a Ray retry on a node whose first
 attempt is still alive waits for it, then finds its result, instead of training beside it."""
+
+
+def _locked(run_dir: Path, wait: float) -> Any:
+    """The run folder's lock; when another process holds it, say so, then wait for it."""
+    from visreward.locks import FolderLock, LockedError
+
+    try:
+        return FolderLock(run_dir, "run folder").acquire()
+    except LockedError as exc:
+        print(f"visreward: {exc}; waiting up to {wait / 3600:.0f} h", file=sys.stderr,
+              flush=True)
+    return FolderLock(run_dir, "run folder", wait=wait).acquire()
 
 
 def execute_run(item: dict[str, Any]) -> dict[str, Any]:
@@ -39,11 +52,10 @@ def execute_run(item: dict[str, Any]) -> dict[str, Any]:
     from visreward.agents.train import train_run
     from visreward.errors import StoreError
     from visreward.io import read_json, write_json_atomic
-    from visreward.locks import FolderLock
 
     run_dir = Path(item["run_dir"])
     spec = RunSpec.from_dict(item["spec"])
-    with FolderLock(run_dir, "run folder", wait=float(item.get("lock_wait", LOCK_WAIT_S))):
+    with _locked(run_dir, float(item.get("lock_wait", LOCK_WAIT_S))):
         done = run_dir / "result.json"
         if done.exists():
             try:
