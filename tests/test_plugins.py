@@ -185,8 +185,15 @@ def ray_cluster():
     tmp = tempfile.mkdtemp(prefix="vr-ray-", dir="/tmp")  # short: Ray's socket paths
     old_home = os.environ.get("HOME")
     os.environ["HOME"] = tmp  # Ray's auth token and settings stay in the test's folder
-    ctx = ray.init(num_cpus=2, _temp_dir=tmp, include_dashboard=False, log_to_driver=False,
-                   _node_ip_address="127.0.0.1")
+    for attempt in (1, 2):  # a busy machine can miss Ray's start-up deadline once
+        try:
+            ctx = ray.init(num_cpus=2, _temp_dir=tmp, include_dashboard=False,
+                           log_to_driver=False, _node_ip_address="127.0.0.1")
+            break
+        except RuntimeError:
+            ray.shutdown()
+            if attempt == 2:
+                raise
     yield ctx.address_info["gcs_address"], tmp
     ray.shutdown()
     if old_home is not None:

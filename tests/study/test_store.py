@@ -1,5 +1,6 @@
 """The study store keeps finished work: config edits, locks, kill -9, longer budgets."""
 
+import contextlib
 import json
 import os
 import shutil
@@ -161,12 +162,8 @@ def test_lock_refusal_and_kill_minus_9(tmp_path):
                              "--out", str(out)], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, start_new_session=True)
     runs = out / "runs" / "pendulum" / "sac"
+    worker = None
     try:
-        _wait(lambda: (out / "study.json").exists(), "the study to start", proc=proc)
-        second = cli("study", "run", str(cfg), "--out", str(out))
-        assert second.returncode == 2
-        assert f"in use by process {proc.pid} " in second.stderr, second.stderr
-
         def ready() -> bool:  # one run finished, the other checkpointed and training
             done = list(runs.glob("*/seed0/result.json"))
             ckpts = [p for p in runs.glob("*/seed0/checkpoints/step-*/state.json")
@@ -177,10 +174,18 @@ def test_lock_refusal_and_kill_minus_9(tmp_path):
         locks = [p for p in runs.glob("*/seed0/.lock") if p.read_text()]
         (worker,) = {json.loads(p.read_text())["pid"] for p in locks}
         assert worker != proc.pid and _alive(worker)
+        os.kill(worker, signal.SIGSTOP)  # the study cannot end while the second one asks
+        second = cli("study", "run", str(cfg), "--out", str(out))
+        assert second.returncode == 2
+        assert f"in use by process {proc.pid} " in second.stderr, second.stderr
         os.kill(proc.pid, signal.SIGKILL)  # the driver alone, not its process group
         proc.wait()
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(worker, signal.SIGCONT)
         _wait(lambda: not _alive(worker), "the worker to die with its driver", timeout=20)
     finally:
+        if worker is not None and _alive(worker):
+            os.kill(worker, signal.SIGKILL)
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()

@@ -95,13 +95,19 @@ def test_quick_preset_end_to_end_via_cli(tmp_path, tiny_overrides):
 
 def test_failing_run_is_recorded_and_others_go_on(tmp_path, tiny_overrides):
     out = tmp_path / "f"
+    # an unknown hyperparameter is refused before any work
+    r = cli("study", "run", "quick", "--out", str(out), *tiny_overrides,
+            "--override", "overrides={sac: {learning_starts: 50, not_a_sac_option: 1}}")
+    assert r.returncode == 2 and "not_a_sac_option" in r.stderr and not out.exists()
+    # a bad value only the policy's constructor sees fails the runs, which are recorded
     r = cli("study", "run", "quick", "--out", str(out), *tiny_overrides,
             "--override", "rewards=[dense, sparse]",
-            "--override", "overrides={sac: {learning_starts: 50, not_a_sac_option: 1}}")
+            "--override", "overrides={sac: {learning_starts: 50, "
+                          "policy_kwargs: {not_a_policy_option: 1}}}")
     assert r.returncode == 2
     assert "2 run(s) failed" in r.stderr
     failed = json.loads((out / "runs/pendulum/sac/dense/seed0/failed.json").read_text())
-    assert "not_a_sac_option" in failed["traceback"]
+    assert "not_a_policy_option" in failed["traceback"]
 
 
 def test_added_runspec_fields_keep_stored_digests(tmp_path):
@@ -114,7 +120,7 @@ def test_added_runspec_fields_keep_stored_digests(tmp_path):
     from visreward.study.store import Store
 
     spec = RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, steps=10)
-    before = {k: v for k, v in spec.to_dict().items() if k != "tag"}
+    before = {k: v for k, v in spec.to_dict().items() if k not in ("tag", "engine")}
     key = json.dumps([before, 5, ""], sort_keys=True, default=str)
     legacy = Store(tmp_path).run_digest(spec, 5, resolved=False)
     assert legacy == hashlib.sha256(key.encode()).hexdigest()[:16]
