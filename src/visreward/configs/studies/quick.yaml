@@ -22,3 +22,8 @@ demos_test: 10
 demos_random: 0
 backend: local
 workers: 2
+# SAC trains on SBX (JAX): benchmarks/engines.py measured it 1.7-1.8x faster than SB3 here
+# (Pendulum SAC 3000 steps, end to end with its ~6-12 s of JAX compilation: 1.84 dense,
+# 1.71 visual-dense), at equal success (Pendulum SAC 15k steps, 100 test episodes: 100% on
+# both engines).
+engine: sbx
