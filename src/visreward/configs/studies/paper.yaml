@@ -19,3 +19,7 @@ backend: ray
 workers: 1
 resources: {num_cpus: 1, num_gpus: 0}
 max_retries: 3
+# SBX (JAX): 1.2-2.2x SB3's steps/s for DDPG, TD3 and SAC, and 1.1-5x for PPO once its
+# one-off compilation (3-12 s a run) is amortised over 2M-10M steps (benchmarks/engines.py):
+# about 40% less CPU time for the same 320 runs.
+engine: sbx

@@ -39,3 +39,10 @@ demos_random: 5
 demos_noisy: 10
 backend: local
 workers: 2
+# Engine: SB3, as its 128 finished runs (the README's figures) were trained; naming sbx here
+# would make every one stale (kept aside under superseded/ and rerun). Re-costed for SBX
+# with benchmarks/engines.py's measured ratios (SBX / SB3 steps/s: DDPG 1.2-2.1, TD3
+# 1.2-1.8, SAC 1.7-2.2; PPO, a small share of the grid, about even after compilation): the
+# off-policy runs, ~90% of the ~7 h, would take ~4.5 h, so on `engine: sbx` the same 8 hours
+# buy budgets ~1.5x these (e.g. Reacher 60k, Fetch 30k, the Fetch cut undone).
+engine: sb3
