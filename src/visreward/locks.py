@@ -14,10 +14,8 @@ can call the training function, which locks the same run folder again.
 from __future__ import annotations
 
 import fcntl
-import getpass
 import json
 import os
-import socket
 import sys
 import time
 from pathlib import Path
@@ -50,14 +48,11 @@ _HELD: dict[str, tuple[int, int]] = {}
 
 def holder_info() -> dict[str, Any]:
     """Who this process is: pid, host, user, start time, command."""
-    try:
-        user = getpass.getuser()
-    except (KeyError, OSError):
-        user = str(os.getuid())
+    from visreward.provenance import origin
+
     return {
         "pid": os.getpid(),
-        "host": socket.gethostname(),
-        "user": user,
+        **origin(),
         "since": time.strftime("%Y-%m-%d %H:%M:%S"),
         "command": " ".join(sys.argv),
     }

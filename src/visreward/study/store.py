@@ -30,6 +30,14 @@ from visreward.errors import StoreError
 from visreward.io import fsync_path, read_json, write_json_atomic, write_text_atomic
 
 
+def _recorded_form(spec: Any) -> Any:
+    """``spec``'s resolved hyperparameters as a run's ``config.json`` records them (through
+    JSON), to compare with what a stored run recorded."""
+    from visreward.agents.algos import hyperparams
+
+    return json.loads(json.dumps(hyperparams(spec.algo, spec.task, spec.overrides), default=str))
+
+
 @dataclass(frozen=True)
 class Store:
     root: Path
@@ -108,7 +116,6 @@ class Store:
         before the digest covered the resolved hyperparameters (or when it hashed the
         classifier's path as then given) count when their digest checks out under the
         old rule and the hyperparameters their ``config.json`` recorded are today's."""
-        from visreward.agents.algos import hyperparams
 
         digest = stored.get("digest")
         if digest == self.run_digest(spec, eval_episodes):
@@ -124,8 +131,7 @@ class Store:
             recorded = read_json(cfg).get("hyperparams")
         except (OSError, StoreError):
             return False
-        today = hyperparams(spec.algo, spec.task, spec.overrides)
-        return bool(recorded == json.loads(json.dumps(today, default=str)))
+        return bool(recorded == _recorded_form(spec))
 
     def stored_result(self, slug: str) -> dict[str, Any] | None:
         """The run's ``result.json``, or ``None`` when it has none or it is damaged."""
@@ -170,7 +176,6 @@ class Store:
     def _same_unfinished(spec: Any, d: Path) -> bool:
         """Whether an unfinished run folder was started for ``spec`` (up to its steps), with
         today's hyperparameters; a folder without ``config.json`` yet counts as the same."""
-        from visreward.agents.algos import hyperparams
         from visreward.agents.train import same_spec
 
         try:
@@ -179,9 +184,8 @@ class Store:
             return True
         except (OSError, StoreError):
             return False
-        today = json.loads(json.dumps(hyperparams(spec.algo, spec.task, spec.overrides),
-                                      default=str))
-        return same_spec(cfg.get("spec") or {}, spec) and cfg.get("hyperparams") == today
+        same_hyperparams = cfg.get("hyperparams") == _recorded_form(spec)
+        return same_spec(cfg.get("spec") or {}, spec) and same_hyperparams
 
     def state(self, slug: str, digest: str | None = None) -> str:
         """'done' (or 'stale' when ``digest`` is given and differs), 'failed', 'started'
