@@ -180,6 +180,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
         checkpoint_every=args.checkpoint_every,
         threshold=args.threshold,
         engine=args.engine,
+        refine=args.refine,
+        refine_every=args.refine_every,
+        queries=args.queries,
+        demos=args.demos,
     )
     result = train_run(
         spec,
@@ -244,6 +248,7 @@ def _cmd_classifier_train(args: argparse.Namespace) -> int:
                 f"{name} demonstrations are of task {ds.task_name!r}, not {task_name!r}"
             )
     clf, _hist = train_classifier(train, args.arch, **parse_overrides(args.set))
+    clf.metadata["train_data"] = str(Path(args.train).resolve())  # for --refine
     clf.save(out)
     clf = SuccessClassifier.load(out)
     metrics = evaluate_classifier(clf, test)
@@ -405,6 +410,15 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--checkpoint-every", type=_positive_int, default=10000)
     t.add_argument("--threshold", type=float, default=None)
     t.add_argument("--engine", default="sb3", help="training engine: sb3 (PyTorch) or sbx (JAX)")
+    t.add_argument("--refine", default="off",
+                   help="visual rewards: off (the paper's fixed classifier), vice (policy "
+                   "frames as negatives) or query (label the highest-P frames)")
+    t.add_argument("--refine-every", type=int, default=2500,
+                   help="environment steps between refinement rounds")
+    t.add_argument("--queries", type=int, default=100, help="label budget of --refine query")
+    t.add_argument("--demos", default=None,
+                   help="the classifier's training demonstrations (--refine; default: the "
+                   "path recorded in the classifier)")
     t.add_argument("--threads", "--torch-threads", dest="torch_threads", type=_positive_int,
                    default=1, help="PyTorch / XLA threads (1 is fastest for small networks)")
     t.add_argument("--quiet", action="store_true")

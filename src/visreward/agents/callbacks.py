@@ -149,13 +149,16 @@ class RewardHealth(_Periodic):
 
     Every ``every`` steps, writes confusion counts (visual decision vs oracle success) of the
     interval to ``health.csv``. The visual decision is ``info["success_prob"] >= threshold``:
-    pass the reward classifier's own ``threshold`` (stored in its checkpoint).
+    pass the reward classifier's own ``threshold`` (stored in its checkpoint). ``extra()``
+    gives the values of ``extra_fields`` (a refining run's own figures) for each row.
     """
 
-    def __init__(self, path: Path, every: int, threshold: float = 0.5) -> None:
+    def __init__(self, path: Path, every: int, threshold: float = 0.5,
+                 extra: Any = None, extra_fields: tuple[str, ...] = ()) -> None:
         super().__init__(every)
         self.path = path
         self.threshold = float(threshold)
+        self.extra, self.fields = extra, (*HEALTH_FIELDS, *extra_fields)
         self._reset()
 
     def _reset(self) -> None:
@@ -182,8 +185,9 @@ class RewardHealth(_Periodic):
         tp, fp, fn, tn = (int(c) for c in self.counts)
         _append_csv(
             self.path,
-            HEALTH_FIELDS,
+            self.fields,
             {
+                **(self.extra() if self.extra else {}),
                 "step": self.num_timesteps,
                 "tp": tp,
                 "fp": fp,
@@ -202,9 +206,10 @@ class Checkpoint(_Periodic):
     """Every ``every`` steps, a checkpoint unit (:mod:`visreward.agents.checkpoints`);
     ``extra()`` gives what else its ``state.json`` records (e.g. the wall time so far)."""
 
-    def __init__(self, folder: Path, every: int, extra: Any = None) -> None:
+    def __init__(self, folder: Path, every: int, extra: Any = None, write_files: Any = None
+                 ) -> None:
         super().__init__(every)
-        self.folder, self.extra = folder, extra
+        self.folder, self.extra, self.write_files = folder, extra, write_files
 
     def _on_step(self) -> bool:
         if self._due():
@@ -212,4 +217,5 @@ class Checkpoint(_Periodic):
         return True
 
     def save(self) -> None:
-        save_checkpoint(self.model, self.folder, self.extra() if self.extra else None)
+        save_checkpoint(self.model, self.folder, self.extra() if self.extra else None,
+                        self.write_files)

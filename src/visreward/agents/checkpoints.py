@@ -5,6 +5,7 @@ Layout of a run's ``checkpoints/`` folder::
     step-000010000/    one checkpoint: the step count is its name
         model.zip          the SB3 model
         replay_buffer.pkl  off-policy runs
+        classifier.pt, refine_state.npz   refining runs (visreward.refine)
         state.json         step, wall time, size and SHA-256 of each file above
     step-000020000/    the newest; the last KEEP checkpoints are kept
     damaged/           checkpoints that failed their check on resume (kept for a look)
@@ -26,6 +27,7 @@ import hashlib
 import json
 import shutil
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -49,9 +51,12 @@ def step_dir(folder: Path, step: int) -> Path:
     return folder / f"step-{int(step):09d}"
 
 
-def save_checkpoint(model: Any, folder: Path, extra: dict[str, Any] | None = None) -> Path:
+def save_checkpoint(model: Any, folder: Path, extra: dict[str, Any] | None = None,
+                    write_files: Callable[[Path], None] | None = None) -> Path:
     """Write ``model`` (and its replay buffer) at its step as one checkpoint unit; keep the
-    newest :data:`KEEP`. ``extra`` goes into ``state.json`` (e.g. the wall time so far)."""
+    newest :data:`KEEP`. ``extra`` goes into ``state.json`` (e.g. the wall time so far);
+    ``write_files(folder)`` adds files of its own to the unit (a refining run's classifier
+    version and stored embeddings), hashed and checked like the others."""
     step = int(model.num_timesteps)
     target = step_dir(folder, step)
     staging = target.with_name(target.name + ".new")
@@ -62,6 +67,8 @@ def save_checkpoint(model: Any, folder: Path, extra: dict[str, Any] | None = Non
         rb = getattr(model, "replay_buffer", None)
         if rb is not None:
             model.save_replay_buffer(tmp / "replay_buffer.pkl")
+        if write_files is not None:
+            write_files(tmp)
         files = {
             p.name: {"size": p.stat().st_size, "sha256": _sha256(p)}
             for p in sorted(tmp.iterdir())

@@ -95,7 +95,7 @@ def evaluate_run(
     spec = RunSpec.from_dict(json.loads((run_dir / "config.json").read_text())["spec"])
     task = get_task(spec.task, threshold=spec.threshold)
     reward = get_reward(spec.reward)
-    classifier = load_classifier(spec)
+    classifier = load_classifier(spec, run_dir)  # a refining run's final version
     env = env_factory(spec)()
     if reward.visual:
         assert classifier is not None

@@ -15,6 +15,7 @@ from visreward.agents.algos import ALGORITHMS
 from visreward.agents.engines import DEFAULT_ENGINE, get_engine
 from visreward.errors import ConfigError, VisrewardError
 from visreward.io import write_json_atomic  # noqa: F401  (re-exported for old imports)
+from visreward.refine.modes import check_refine_mode
 from visreward.rewards import TaskEnv, VecVisualReward, get_reward
 from visreward.rewards.base import FrameClassifier
 from visreward.tasks import get_task
@@ -42,6 +43,12 @@ class RunSpec:
         tag: a label appended to the reward in the run's slug (a study sets it to the
             reward classifier's architecture: ``visual-dense@tcnn``).
         engine: the library that trains it, ``sb3`` or ``sbx`` (see agents.engines).
+        refine: how the classifier keeps learning during RL: ``off`` (the paper's fixed
+            classifier), ``vice`` or ``query`` (visual rewards only; see visreward.refine).
+        refine_every: environment steps between refinement rounds.
+        queries: the most labels a ``query`` run asks for.
+        demos: the demonstrations a refining run takes its positives from (``None``: the
+            training data recorded in the classifier checkpoint).
     """
 
     task: str
@@ -57,6 +64,10 @@ class RunSpec:
     threshold: float | None = None
     tag: str = ""
     engine: str = DEFAULT_ENGINE
+    refine: str = "off"
+    refine_every: int = 2500
+    queries: int = 100
+    demos: str | None = None
 
     def __post_init__(self) -> None:
         get_task(self.task)
@@ -84,16 +95,36 @@ class RunSpec:
             raise ConfigError(f"tag must be letters, digits, '-', '_' or '.', got {self.tag!r}")
         if not reward.visual and self.classifier:
             raise ConfigError(f"reward {self.reward!r} is an oracle reward; it takes no classifier")
+        check_refine_mode(self.refine)
+        if self.refine != "off" and not reward.visual:
+            raise ConfigError(
+                f"refine {self.refine!r} refines a classifier: it needs a visual reward, and "
+                f"{self.reward!r} is an oracle reward (use refine 'off')"
+            )
+        if self.refine != "off" and reward.head != "success":
+            raise ConfigError(
+                f"refine {self.refine!r} refines the success head; reward {self.reward!r} "
+                f"reads the {reward.head} head (use visual-dense or visual-sparse)"
+            )
+        if not isinstance(self.refine_every, int) or self.refine_every <= 0:
+            raise ConfigError(f"refine_every must be a positive integer, got {self.refine_every!r}")
+        if not isinstance(self.queries, int) or isinstance(self.queries, bool) or self.queries < 0:
+            raise ConfigError(f"queries must be an integer >= 0, got {self.queries!r}")
+        if self.demos is not None and self.refine == "off":
+            raise ConfigError("demos are for a refining run (refine vice or query); "
+                              "refine is 'off'")
 
     @property
     def slug(self) -> str:
         reward = f"{self.reward}@{self.tag}" if self.tag else self.reward
+        if self.refine != "off":
+            reward = f"{reward}+{self.refine}"
         return f"{self.task}/{self.algo}/{reward}/seed{self.seed}"
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
-    ADDED_FIELDS = ("tag", "engine")
+    ADDED_FIELDS = ("tag", "engine", "refine", "refine_every", "queries", "demos")
     """Fields added after the first release: :meth:`identity` leaves them out at their
     default, so that adding one does not make every stored run look stale."""
 
@@ -131,14 +162,22 @@ def load_model(algo: str, path: Path, engine: str = DEFAULT_ENGINE, **kwargs: An
         ) from None
 
 
-def load_classifier(spec: RunSpec) -> FrameClassifier | None:
+FINAL_CLASSIFIER = "classifier.pt"
+"""A refining run's final classifier version, in its run folder."""
+
+
+def load_classifier(spec: RunSpec, run_dir: Path | None = None) -> FrameClassifier | None:
     """The run's classifier, checked against the run's task and camera, its inference engine
-    built and warmed up (with the PyTorch thread count set at the time of the call)."""
+    built and warmed up (with the PyTorch thread count set at the time of the call). With
+    ``run_dir``, a refining run's final version (``classifier.pt`` there) where it exists."""
     if spec.classifier is None:
         return None
     from visreward.classifiers import SuccessClassifier
 
-    clf = SuccessClassifier.load(spec.classifier)
+    path = spec.classifier
+    if run_dir is not None and spec.refine != "off" and (run_dir / FINAL_CLASSIFIER).exists():
+        path = str(run_dir / FINAL_CLASSIFIER)
+    clf = SuccessClassifier.load(path)
     task = get_task(spec.task)
     clf.check_compatible(task.name, None if task.camera is None else task.camera.to_dict(),
                          task.revision)
@@ -170,10 +209,11 @@ def env_factory(spec: RunSpec, render: bool | None = None) -> Callable[[], gym.E
 def make_vec_env(
     spec: RunSpec, n_envs: int, classifier: FrameClassifier | None, subprocess: bool = False
 ) -> VecEnv:
-    """The training ``VecEnv``; for visual rewards frames are scored in one batched forward."""
+    """The training ``VecEnv``; for visual rewards frames are scored in one batched forward
+    (and kept in each step's ``info`` for a ``query`` refinement's labeller)."""
     fns = [env_factory(spec) for _ in range(n_envs)]
     venv: VecEnv = SubprocVecEnv(fns) if subprocess and n_envs > 1 else DummyVecEnv(fns)
     if get_reward(spec.reward).visual:
         assert classifier is not None
-        venv = VecVisualReward(venv, classifier, spec.reward)
+        venv = VecVisualReward(venv, classifier, spec.reward, keep_frames=spec.refine == "query")
     return venv

@@ -9,6 +9,8 @@ A run folder holds::
     checkpoints/       the last two checkpoint units, step-<N>/ (model.zip,
                        replay_buffer.pkl, state.json), for --resume; see agents.checkpoints
     model.zip          the final model
+    classifier.pt      refining runs: the final classifier version (classifiers/: each one,
+                       classifiers/step-<N>.pt; queries/: the frames a query run asked about)
     .lock              held while a process trains the run (one writer per run folder)
     train.json         written last: wall time, steps/s, reward-health summary
 """
@@ -19,6 +21,7 @@ import csv
 import json
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -30,11 +33,20 @@ from visreward.agents.algos import build_model, check_hyperparams, hyperparams
 from visreward.agents.callbacks import Checkpoint, LearningCurve, RewardHealth, truncate_csv
 from visreward.agents.checkpoints import CheckpointRef, load_latest, save_checkpoint
 from visreward.agents.engines import get_engine
-from visreward.agents.spec import CURVE_SEED, RunSpec, env_factory, load_classifier, make_vec_env
+from visreward.agents.spec import (
+    CURVE_SEED,
+    FINAL_CLASSIFIER,
+    RunSpec,
+    env_factory,
+    load_classifier,
+    make_vec_env,
+)
 from visreward.errors import ConfigError
 from visreward.io import atomic_path, ensure_dir, write_json_atomic
 from visreward.locks import FolderLock
 from visreward.provenance import provenance
+from visreward.refine import OracleLabeller, RefinableClassifier
+from visreward.refine.callback import REFINE_FIELDS, DemoEmbeddings, Refiner
 from visreward.rewards import get_reward
 from visreward.rewards.base import FrameClassifier
 from visreward.tasks import get_task
@@ -136,9 +148,62 @@ def train_run(
     # fail early on a bad checkpoint, before the run folder is made; its engine is built
     # here, with the threads just set, so that the ONNX export is not timed as training
     classifier = load_classifier(spec)
+    refining = None
+    if spec.refine != "off":  # the demonstrations too, before any file is written
+        assert classifier is not None
+        refining = prepare_refinement(spec, classifier)
+        classifier = refining.clf
     ensure_dir(out, "run folder")
     with FolderLock(out, "run folder", wait=lock_wait):
-        return _train_locked(spec, out, params, classifier, resume, n_envs, verbose, command)
+        return _train_locked(spec, out, params, classifier, resume, n_envs, verbose, command,
+                             refining)
+
+
+@dataclass
+class Refining:
+    """What a refining run needs, made before its folder is: the live classifier, the
+    demonstrations' embeddings and where the demonstrations came from."""
+
+    clf: RefinableClassifier
+    demos: DemoEmbeddings
+    demos_path: str
+    demos_sha256: str
+
+
+def prepare_refinement(spec: RunSpec, classifier: FrameClassifier) -> Refining:
+    """Load the demonstrations a refining run takes its positives from (``spec.demos``, else
+    the path recorded in the classifier), check them, embed their frames."""
+    from visreward.classifiers import SuccessClassifier
+    from visreward.demos.dataset import load_dataset
+
+    assert isinstance(classifier, SuccessClassifier)
+    recorded = classifier.metadata.get("train_data")
+    path = spec.demos or recorded
+    if not path:
+        raise ConfigError(
+            f"refine {spec.refine!r} needs the demonstrations the classifier was trained on: "
+            f"pass --demos PATH ({spec.classifier!r} records no training data path)"
+        )
+    if not Path(path).is_file():
+        where = "given with --demos" if spec.demos else f"recorded in {spec.classifier!r}"
+        raise ConfigError(
+            f"refine {spec.refine!r} needs the classifier's demonstrations: {str(path)!r} "
+            f"({where}) is not a readable file; pass --demos PATH"
+        )
+    ds = load_dataset(path)
+    task = get_task(spec.task)
+    if ds.task_name != task.name:
+        raise ConfigError(f"--demos {str(path)!r} holds task {ds.task_name!r}, not {task.name!r}")
+    fs = ds.frame_set()
+    if not fs.success.any():
+        raise ConfigError(f"--demos {str(path)!r} has no success frame: refinement takes its "
+                          f"positives from them")
+    sha = ds.fingerprint()
+    if classifier.metadata.get("data_sha256") and sha != classifier.metadata["data_sha256"]:
+        _warn(f"the demonstrations {str(path)!r} are not the ones {spec.classifier!r} was "
+              f"trained on (their fingerprints differ)")
+    clf = RefinableClassifier(classifier).warm_up()
+    return Refining(clf, DemoEmbeddings.of(clf, fs.frames, fs.success), str(path), sha)
 
 
 def _check_folder(spec: RunSpec, out: Path, resume: bool) -> dict[str, Any] | None:
@@ -176,18 +241,24 @@ def _train_locked(
     n_envs: int | None,
     verbose: int,
     command: list[str] | None,
+    refining: Refining | None = None,
 ) -> dict[str, Any]:
     task = get_task(spec.task, threshold=spec.threshold)
     finished = _check_folder(spec, out, resume)
     if finished is not None:
         return finished
     ckpt = out / "checkpoints"
+    record: dict[str, Any] = {}
+    if refining is not None:
+        record["refine"] = {"demos": refining.demos_path, "demos_sha256": refining.demos_sha256,
+                            "settings": refining.clf.settings.to_dict()}
     write_json_atomic(
         out / "config.json",
         {
             "spec": spec.to_dict(),
             "hyperparams": params,
             "command": command or sys.argv,
+            **record,
             **provenance(),
         },
     )
@@ -197,10 +268,22 @@ def _train_locked(
     venv = make_vec_env(spec, n, classifier, subprocess=params.get("vec_env") == "subproc")
     cls = get_engine(spec.engine).algo_class(spec.algo)
 
+    refiner = None
+    if refining is not None:
+        rounds = max(1, spec.steps // spec.refine_every)
+        refiner = Refiner(refining.clf, spec.refine, spec.refine_every, refining.demos,
+                          get_reward(spec.reward), out, labeller=OracleLabeller(),
+                          queries=spec.queries if spec.refine == "query" else 0,
+                          rounds_planned=rounds, seed=spec.seed, log=_warn)
+
     def load(ref: CheckpointRef) -> Any:
         m = cls.load(ref.model, env=venv, device="cpu")
         if isinstance(m, OffPolicyAlgorithm) and ref.buffer.exists():
             m.load_replay_buffer(ref.buffer)
+        if refiner is not None:  # its classifier version and stored embeddings
+            if not (ref.path / "refine_state.npz").exists():
+                raise ValueError("it lacks the refinement's state (refine_state.npz)")
+            refiner.read_state(ref.path)
         return m
 
     loaded = load_latest(ckpt, load, log=_warn) if resume else None
@@ -226,11 +309,18 @@ def _train_locked(
     def extra() -> dict[str, Any]:
         return {"wall_s": round(prior_wall + time.perf_counter() - t0, 2)}
 
-    callbacks: list[Any] = [curve, Checkpoint(ckpt, spec.checkpoint_every, extra)]
+    write_files = None if refiner is None else refiner.write_state
+    callbacks: list[Any] = [curve, Checkpoint(ckpt, spec.checkpoint_every, extra, write_files)]
+    if refiner is not None:
+        callbacks.insert(0, refiner)  # stores each step's embedding before anything else
     if get_reward(spec.reward).visual:
         assert classifier is not None
+        fields: tuple[str, ...] = () if refiner is None else REFINE_FIELDS
+        health_extra = (None if refiner is None else
+                        (lambda: {k: refiner.stats[k] for k in REFINE_FIELDS}))
         callbacks.append(
-            RewardHealth(out / "health.csv", spec.eval_every, threshold=classifier.threshold)
+            RewardHealth(out / "health.csv", spec.eval_every, threshold=classifier.threshold,
+                         extra=health_extra, extra_fields=fields)
         )
     remaining = spec.steps - start_steps
     if remaining > 0:
@@ -245,7 +335,10 @@ def _train_locked(
     if curve.last_step != model.num_timesteps and remaining > 0:
         curve.num_timesteps = model.num_timesteps
         curve.record()  # the curve always ends at the final step
-    save_checkpoint(model, ckpt, {"wall_s": round(wall, 2)})
+    save_checkpoint(model, ckpt, {"wall_s": round(wall, 2)}, write_files)
+    if refiner is not None:  # the final version: evaluate and the report use it
+        refiner.clf.snapshot(refiner.clf.step, {"mode": spec.refine}).save(
+            out / FINAL_CLASSIFIER)
     with atomic_path(out / "model.zip") as tmp:
         model.save(tmp)
     venv.close()
@@ -261,5 +354,8 @@ def _train_locked(
         "torch_threads": torch.get_num_threads(),
         "health": health_summary(out),
     }
+    if refiner is not None:
+        result["refine"] = {**refiner.stats, "mode": spec.refine,
+                            "collapsed": bool(refiner.stats["collapsed_at"])}
     write_json_atomic(out / "train.json", result)
     return result

@@ -69,16 +69,23 @@ def inference_copy(model: nn.Module, *, reorder_bn: bool = True,
 
 
 class _ProbModule(nn.Module):
-    """Wraps a classifier so it outputs ``(sigmoid(logit), progress)`` (ONNX export)."""
+    """Wraps a classifier so it outputs ``(sigmoid(logit), progress)`` (ONNX export), and
+    with ``embedding`` the trunk's output (``model.embed``) last."""
 
-    def __init__(self, model: nn.Module) -> None:
+    def __init__(self, model: nn.Module, embedding: bool = False) -> None:
         super().__init__()
         self.model = model
+        self.embedding = embedding
 
     def forward(self, frames: torch.Tensor) -> tuple[torch.Tensor, ...]:
-        logit, progress = self.model(frames)
+        if self.embedding:
+            emb = self.model.embed(frames)  # type: ignore[operator]
+            logit, progress = self.model.from_embedding(emb)  # type: ignore[operator]
+        else:
+            logit, progress = self.model(frames)
         prob = torch.sigmoid(logit)
-        return (prob,) if progress is None else (prob, progress)
+        out = (prob,) if progress is None else (prob, progress)
+        return (*out, emb) if self.embedding else out
 
 
 class TorchEngine:
@@ -93,11 +100,21 @@ class TorchEngine:
 
     def __call__(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """frames (N, H, W, 3) uint8 -> (probability (N,), progress (N,) or None) float32."""
+        prob, prog, _ = self.run_all(frames, embedding=False)
+        return prob, prog
+
+    def run_all(self, frames: np.ndarray, embedding: bool = True
+                ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+        """Like ``__call__``, plus the trunk's output ``model.embed`` (N, C, h, w) float32."""
         with torch_threads(self.num_threads), torch.inference_mode():
-            logit, progress = self.model(torch.from_numpy(frames))
+            x = torch.from_numpy(frames)
+            emb = self.model.embed(x) if embedding else None  # type: ignore[operator]
+            logit, progress = (self.model.from_embedding(emb)  # type: ignore[operator]
+                               if emb is not None else self.model(x))
             prob = torch.sigmoid(logit).numpy().astype(np.float32, copy=False)
             prog = None if progress is None else progress.numpy().astype(np.float32, copy=False)
-        return prob, prog
+            e = None if emb is None else emb.contiguous().numpy().astype(np.float32, copy=False)
+        return prob, prog, e
 
 
 class OnnxEngine:
@@ -111,13 +128,16 @@ class OnnxEngine:
     name = "onnx"
 
     def __init__(self, model: nn.Module, num_threads: int | None = None, *,
-                 image_size: int = 160) -> None:
+                 image_size: int = 160, embedding: bool = False) -> None:
         import onnxruntime as ort
 
-        wrapped = _ProbModule(inference_copy(model, channels_last=False)).eval()
+        wrapped = _ProbModule(inference_copy(model, channels_last=False), embedding).eval()
         example = torch.zeros(1, image_size, image_size, 3, dtype=torch.uint8)
-        self.has_progress = len(wrapped(example)) == 2
+        self.embedding = embedding
+        self.has_progress = len(wrapped(example)) - embedding == 2
         names = ["probability", "progress"] if self.has_progress else ["probability"]
+        if embedding:
+            names.append("embedding")
         buf = io.BytesIO()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -141,14 +161,22 @@ class OnnxEngine:
 
     def __call__(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """frames (N, H, W, 3) uint8 -> (probability (N,), progress (N,) or None) float32."""
+        prob, prog, _ = self.run_all(frames)
+        return prob, prog
+
+    def run_all(self, frames: np.ndarray, embedding: bool = True
+                ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+        """Like ``__call__``, plus the trunk's output (N, C, h, w) float32 when this engine
+        was built with ``embedding=True`` (else ``None``)."""
         outs = self.session.run(None, {"frames": np.ascontiguousarray(frames)})
         prob = np.asarray(outs[0], dtype=np.float32)
         prog = np.asarray(outs[1], dtype=np.float32) if self.has_progress else None
-        return prob, prog
+        emb = np.asarray(outs[-1], dtype=np.float32) if self.embedding else None
+        return prob, prog, emb
 
 
 def make_engine(model: nn.Module, engine: str = "auto", num_threads: int | None = None,
-                *, image_size: int = 160) -> TorchEngine | OnnxEngine:
+                *, image_size: int = 160, embedding: bool = False) -> TorchEngine | OnnxEngine:
     """Build the named engine; ``"auto"`` tries onnxruntime, then plain PyTorch."""
     if engine not in ENGINES:
         raise ConfigError(f"engine must be one of {ENGINES}, got {engine!r}")
@@ -156,7 +184,7 @@ def make_engine(model: nn.Module, engine: str = "auto", num_threads: int | None 
         raise ConfigError(f"num_threads must be >= 1, got {num_threads}")
     if engine in ("onnx", "auto"):
         try:
-            return OnnxEngine(model, num_threads, image_size=image_size)
+            return OnnxEngine(model, num_threads, image_size=image_size, embedding=embedding)
         except Exception as exc:  # any export/session failure: fall back when allowed
             if engine == "onnx":
                 raise ConfigError(f"the onnxruntime engine is unavailable: {exc}") from exc

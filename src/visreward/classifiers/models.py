@@ -204,11 +204,24 @@ class CNNClassifier(_Classifier):
         self.success = nn.Linear(cfg.head_width, 1)
         self.progress = nn.Linear(cfg.head_width, 1) if cfg.progress_head else None
 
-    def forward(self, frames: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """frames (N, H, W, 3) uint8 -> (success logit (N,), progress (N,) or None)."""
-        z = self.head(self.features(self.normalize(frames)))
+    def embed(self, frames: torch.Tensor) -> torch.Tensor:
+        """The trunk: frames (N, H, W, 3) uint8 -> its last feature map (N, C, h, w)."""
+        return self.features(self.normalize(frames))
+
+    def from_embedding(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The rest of ``forward`` on :meth:`embed`'s output: (logit (N,), progress or None)."""
+        z = self.head(x)
         prog = None if self.progress is None else self.progress(z).squeeze(1)
         return self.success(z).squeeze(1), prog
+
+    def success_tail(self) -> list[nn.Module]:
+        """The modules after :meth:`embed` that the success logit reads (and the progress
+        head does not): what a refinement of the success decision trains."""
+        return [self.head, self.success] if self.progress is None else [self.success]
+
+    def forward(self, frames: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """frames (N, H, W, 3) uint8 -> (success logit (N,), progress (N,) or None)."""
+        return self.from_embedding(self.embed(frames))
 
 
 class TCNNClassifier(_Classifier):
@@ -228,15 +241,34 @@ class TCNNClassifier(_Classifier):
         self.success = nn.Linear(2 * cfg.head_width, 1)
         self.progress = nn.Linear(2 * cfg.head_width, 1)
 
-    def forward(self, frames: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """frames (N, H, W, 3) uint8 -> (success logit (N,), progress (N,))."""
+    def embed(self, frames: torch.Tensor) -> torch.Tensor:
+        """Trunk and both pathways: frames (N, H, W, 3) uint8 -> the classification
+        pathway's last input (N, 2w, h, w): its own features, then the timing pathway's
+        (the timing pathway's input is the same channels with the halves swapped)."""
         x = self.shared(self.normalize(frames))
         c = t = x
         for cls_block, tim_block in zip(self.cls_blocks, self.tim_blocks, strict=True):
             c_out, t_out = cls_block(c), tim_block(t)
             c, t = torch.cat([c_out, t_out], dim=1), torch.cat([t_out, c_out], dim=1)
+        return c
+
+    def from_embedding(self, c: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The rest of ``forward`` on :meth:`embed`'s output: (logit (N,), progress (N,))."""
+        half = c.shape[1] // 2
+        t = torch.cat([c[:, half:], c[:, :half]], dim=1)
         z = torch.cat([self.cls_head(c), self.tim_head(t)], dim=1)
         return self.success(z).squeeze(1), self.progress(z).squeeze(1)
+
+    def success_tail(self) -> list[nn.Module]:
+        """The modules after :meth:`embed` that a refinement of the success decision trains:
+        the classification pathway's head conv and the success layer. The progress layer
+        reads the classification head too, so its output moves with them (refinement is
+        for rewards of the success head)."""
+        return [self.cls_head, self.success]
+
+    def forward(self, frames: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """frames (N, H, W, 3) uint8 -> (success logit (N,), progress (N,))."""
+        return self.from_embedding(self.embed(frames))
 
 
 def build_model(arch: str | ArchConfig) -> nn.Module:

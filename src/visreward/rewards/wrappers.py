@@ -101,14 +101,20 @@ class VecVisualReward(VecEnvWrapper):
 
     The envs beneath must be :class:`TaskEnv` with a visual reward (they put their frame
     into ``info``). Each ``info`` keeps the oracle fields and gains ``success_prob`` (and
-    ``progress`` where the classifier has a progress head).
+    ``progress`` where the classifier has a progress head); with ``keep_frames`` it keeps
+    its frame too (a ``query`` refinement picks frames for its labeller from them).
     """
 
     def __init__(
-        self, venv: VecEnv, classifier: FrameClassifier, reward: str | RewardSpec = "visual-dense"
+        self,
+        venv: VecEnv,
+        classifier: FrameClassifier,
+        reward: str | RewardSpec = "visual-dense",
+        keep_frames: bool = False,
     ) -> None:
         super().__init__(venv)
         self.classifier = classifier
+        self.keep_frames = keep_frames
         self.spec_reward = get_reward(reward) if isinstance(reward, str) else reward
         if not self.spec_reward.visual:
             raise ValueError(f"reward {self.spec_reward.name!r} is not visual")
@@ -118,8 +124,9 @@ class VecVisualReward(VecEnvWrapper):
 
     def step_wait(self) -> VecEnvStepReturn:
         obs, _, dones, infos = self.venv.step_wait()
+        keep = self.keep_frames
         try:
-            frames = np.stack([info.pop(FRAME_KEY) for info in infos])
+            frames = np.stack([info[FRAME_KEY] if keep else info.pop(FRAME_KEY) for info in infos])
         except KeyError:
             raise RuntimeError(
                 "VecVisualReward needs TaskEnv(..., reward=<visual>) inside every env"

@@ -144,6 +144,7 @@ def stage_classifiers(cfg: StudyConfig, store: Store) -> dict[str, dict[str, Any
             assert test is not None
             t0 = time.perf_counter()
             clf, _hist = train_classifier(train, arch, **cfg.classifier_train)
+            clf.metadata["train_data"] = str(store.demos(task, "train").resolve())
             train_s = time.perf_counter() - t0
             path.parent.mkdir(parents=True, exist_ok=True)
             clf.save(path)

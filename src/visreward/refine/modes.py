@@ -1,0 +1,51 @@
+"""Refinement modes and their settings."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from visreward.errors import ConfigError, UnknownNameError
+
+REFINE_MODES = ("off", "vice", "query")
+"""``off``: the paper's fixed classifier; ``vice``: policy frames as negatives; ``query``:
+the highest-P policy frames labelled by a :class:`~visreward.refine.Labeller`."""
+
+
+def check_refine_mode(mode: Any) -> str:
+    """``mode`` when it is a refinement mode, else an error naming the closest one."""
+    if not isinstance(mode, str) or mode not in REFINE_MODES:
+        raise UnknownNameError("refine mode", str(mode), REFINE_MODES)
+    return mode
+
+
+@dataclass(frozen=True)
+class RefineSettings:
+    """How a refinement round trains the classifier's success tail.
+
+    Attributes:
+        updates: gradient steps per round.
+        batch_size: embeddings per step, half positives and half negatives.
+        lr: Adam learning rate (the optimiser's moments carry over between rounds).
+        mixup: Beta(alpha, alpha) mixup of embeddings and labels within a batch (0: none).
+        label_smoothing: labels become ``y (1 - e) + e / 2``.
+        window: the most recent visited steps that ``vice`` draws its negatives from.
+    """
+
+    updates: int = 50
+    batch_size: int = 128
+    lr: float = 3e-4
+    mixup: float = 1.0
+    label_smoothing: float = 0.1
+    window: int = 20_000
+
+    def __post_init__(self) -> None:
+        if self.updates < 1 or self.batch_size < 4 or self.window < 1:
+            raise ConfigError(f"refinement needs updates >= 1, batch_size >= 4 and window >= 1, "
+                              f"got {self}")
+        if not (self.lr > 0 and self.mixup >= 0 and 0 <= self.label_smoothing < 1):
+            raise ConfigError(f"refinement needs lr > 0, mixup >= 0 and label_smoothing in "
+                              f"[0, 1), got {self}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)

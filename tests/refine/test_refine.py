@@ -1,0 +1,160 @@
+"""Refinement during RL (visreward.refine): real demos, a real tiny classifier, real SB3."""
+
+import csv
+import json
+import pickle
+
+import numpy as np
+import pytest
+
+from visreward.agents import RunSpec
+from visreward.agents.evaluate import evaluate_run
+from visreward.agents.train import train_run
+from visreward.classifiers import ArchConfig, SuccessClassifier, train_classifier
+from visreward.cli import main
+from visreward.demos.collect import collect
+from visreward.demos.dataset import save_dataset
+from visreward.errors import ConfigError, UnknownNameError
+from visreward.refine import RefinableClassifier
+from visreward.refine.callback import REFINE_FIELDS, STATE_FILE, DemoEmbeddings
+from visreward.tasks import get_task
+
+from ..agents.test_agents import TINY
+
+TINY_ARCH = ArchConfig(kind="tcnn", widths=(4, 8), pathway_widths=(8,), head_width=8)
+
+
+@pytest.fixture(scope="module")
+def demo_clf(tmp_path_factory):
+    """(demos path, classifier path): 2 expert + 1 random Pendulum episodes, a tiny T-CNN."""
+    folder = tmp_path_factory.mktemp("refine")
+    ds = collect(get_task("pendulum"), 2, seed=0, random_episodes=1, progress=False)
+    demos = save_dataset(ds, folder / "train.h5")
+    clf, _ = train_classifier(ds, TINY_ARCH, seed=0, epochs=1, progress_bar=False)
+    clf.metadata["train_data"] = str(demos)
+    path = folder / "pendulum-tiny.pt"
+    clf.save(path)
+    return str(demos), str(path)
+
+
+def spec(clf, mode, steps=600, algo="td3", **kw):
+    return RunSpec(task="pendulum", algo=algo, reward="visual-dense", seed=0, steps=steps,
+                   classifier=clf, overrides=TINY[algo], eval_every=200, eval_episodes=1,
+                   checkpoint_every=200, refine=mode, refine_every=200, **kw)
+
+
+def test_embedding_path_matches_the_classifier_and_a_round_changes_it(demo_clf):
+    """The refinable copy scores like the original (ONNX with the trunk output); stored
+    embeddings give the same P; fitting the tail changes P and leaves the original alone."""
+    demos, path = demo_clf
+    clf = SuccessClassifier.load(path)
+    ref = RefinableClassifier(clf)
+    from visreward.demos.dataset import load_dataset
+
+    fs = load_dataset(demos).frame_set()
+    frames = fs.frames[::7]
+    p0 = clf.predict(frames)
+    np.testing.assert_allclose(ref.predict(frames), p0, atol=1e-5)
+    emb = ref.embed(frames)
+    np.testing.assert_allclose(ref.heads_from_embedding(emb), p0, atol=5e-3)  # float16 store
+    d = DemoEmbeddings.of(ref, fs.frames, fs.success)
+    loss = ref.fit_tail(d.pos, d.neg, np.random.default_rng(0), neg_extra=emb)
+    assert np.isfinite(loss)
+    p1 = ref.predict(frames)
+    assert np.abs(p1 - p0).max() > 1e-3
+    np.testing.assert_allclose(clf.predict(frames), p0, atol=1e-6)  # the caller's is untouched
+
+
+def _health(run):
+    return list(csv.DictReader((run / "health.csv").open()))
+
+
+@pytest.mark.parametrize("algo", ["td3", "sac"])
+def test_vice_run_relabels_its_buffer_and_saves_versions(tmp_path, demo_clf, algo):
+    demos, clf = demo_clf
+    run = tmp_path / "run"
+    res = train_run(spec(clf, "vice", algo=algo), run)
+    assert res["refine"]["refine_rounds"] == 3 and res["refine"]["labels_used"] == 0
+    versions = sorted(p.name for p in (run / "classifiers").iterdir())
+    assert versions == [f"step-{s:09d}.pt" for s in (200, 400, 600)]
+    rows = _health(run)
+    assert set(REFINE_FIELDS) <= set(rows[0]) and int(rows[-1]["refine_rounds"]) == 3
+    assert float(rows[-1]["refine_loss"]) > 0
+    final = SuccessClassifier.load(run / "classifier.pt")
+    assert final.metadata["refined"]["step"] == 600
+    # the replay buffer holds the final classifier's rewards of every stored frame
+    ckpt = run / "checkpoints" / "step-000000600"
+    with (ckpt / "replay_buffer.pkl").open("rb") as f:
+        rb = pickle.load(f)
+    with np.load(ckpt / STATE_FILE) as z:
+        store = z["store"]
+    n = rb.pos
+    assert store.shape[0] == n == 600
+    ref = RefinableClassifier(final)
+    want = 2 * ref.heads_from_embedding(store.reshape(-1, *store.shape[2:])) - 1
+    got = rb.rewards[:n].reshape(-1)
+    np.testing.assert_allclose(got, want, atol=2e-2)
+    # ... and not the rewards the first classifier gave
+    first = RefinableClassifier(SuccessClassifier.load(clf))
+    old = 2 * first.heads_from_embedding(store.reshape(-1, *store.shape[2:])) - 1
+    assert np.abs(old - got).max() > 1e-2
+    ev = evaluate_run(run, episodes=1, progress=False)
+    assert 0 <= ev["success_rate"] <= 1
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["spec"]["refine"] == "vice" and cfg["refine"]["demos"] == demos
+
+
+def test_query_run_counts_labels_against_its_budget(tmp_path, demo_clf):
+    _, clf = demo_clf
+    run = tmp_path / "run"
+    res = train_run(spec(clf, "query", queries=5), run)
+    assert res["refine"]["labels_used"] == 5  # 3 rounds of ceil(5 / 3) = 2, capped at 5
+    asked = sorted((run / "queries").iterdir())
+    n = 0
+    for f in asked:
+        with np.load(f) as z:
+            assert z["frames"].shape[1:] == (160, 160, 3) and z["frames"].dtype == np.uint8
+            assert len(z["labels"]) == len(z["p"])
+            n += len(z["labels"])
+    assert n == 5
+    assert [int(r["labels_used"]) for r in _health(run)] == [2, 4, 5]
+
+
+def test_ppo_refines_between_rollouts(tmp_path, demo_clf):
+    _, clf = demo_clf
+    res = train_run(spec(clf, "vice", algo="ppo", steps=512), tmp_path / "run")
+    assert res["refine"]["refine_rounds"] >= 2
+
+
+def test_a_resumed_run_resumes_its_classifier_version(tmp_path, demo_clf):
+    _, clf = demo_clf
+    run = tmp_path / "run"
+    train_run(spec(clf, "vice", steps=400), run)
+    res = train_run(spec(clf, "vice", steps=600), run, resume=True)
+    assert res["resumed_from"] == 400
+    assert res["refine"]["refine_rounds"] == 3  # two before the resume, one after
+    steps = [int(r["clf_step"]) for r in _health(run)]
+    assert steps == [200, 400, 600]
+    # the 400-step version was the one the resumed run started from
+    assert (run / "classifiers" / "step-000000400.pt").exists()
+
+
+def test_bad_refinement_input_is_refused_before_any_work(tmp_path, demo_clf):
+    _, clf = demo_clf
+    with pytest.raises(ConfigError, match="needs a visual reward"):
+        RunSpec(task="pendulum", algo="td3", reward="dense", seed=0, steps=10, refine="vice")
+    with pytest.raises(ConfigError, match="refines the success head"):
+        RunSpec(task="pendulum", algo="td3", reward="visual-progress", seed=0, steps=10,
+                classifier=clf, refine="query")
+    with pytest.raises(UnknownNameError, match="Did you mean 'vice'"):
+        spec(clf, "vise")
+    with pytest.raises(ConfigError, match="queries must be an integer >= 0"):
+        spec(clf, "query", queries=-1)
+    with pytest.raises(ConfigError, match="refine_every must be a positive integer"):
+        RunSpec(task="pendulum", algo="td3", reward="visual-dense", seed=0, steps=10,
+                classifier=clf, refine="vice", refine_every=0)
+    out = tmp_path / "run"
+    rc = main(["train", "--task", "pendulum", "--algo", "td3", "--reward", "visual-dense",
+               "--classifier", clf, "--refine", "vice", "--demos", str(tmp_path / "none.h5"),
+               "--steps", "100", "--out", str(out), "--quiet"])
+    assert rc == 2 and not out.exists()
