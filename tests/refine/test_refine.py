@@ -158,3 +158,47 @@ def test_bad_refinement_input_is_refused_before_any_work(tmp_path, demo_clf):
                "--classifier", clf, "--refine", "vice", "--demos", str(tmp_path / "none.h5"),
                "--steps", "100", "--out", str(out), "--quiet"])
     assert rc == 2 and not out.exists()
+
+
+def test_refine_is_a_grid_axis_of_success_head_visual_runs(tmp_path):
+    from visreward.study.config import parse_config
+    from visreward.study.runner import run_specs
+    from visreward.study.store import Store
+
+    cfg = parse_config({"name": "x", "tasks": ["pendulum"], "algorithms": ["sac"],
+                        "rewards": ["dense", "visual-dense", "visual-progress"], "seeds": [0],
+                        "steps": {"pendulum": 10}, "refine": ["off", "vice"],
+                        "refine_every": 5})
+    specs = run_specs(cfg, Store(tmp_path))
+    assert [s.slug for s in specs] == [
+        "pendulum/sac/dense/seed0", "pendulum/sac/visual-dense@tcnn/seed0",
+        "pendulum/sac/visual-dense@tcnn+vice/seed0", "pendulum/sac/visual-progress@tcnn/seed0"]
+    # the runs that do not refine keep the default settings (and so their stored digests)
+    assert [s.refine_every for s in specs] == [2500, 2500, 5, 2500]
+    with pytest.raises(ConfigError, match="Did you mean 'query'"):
+        parse_config({**cfg.to_dict(), "refine": ["querry"]})
+
+
+def test_a_study_with_refinement_reports_the_modes_side_by_side(tmp_path):
+    from ..study.conftest import TINY_OVERRIDES, cli
+
+    out = tmp_path / "s"
+    over = []
+    for o in [*TINY_OVERRIDES, "rewards=[dense, visual-dense]", "refine=[off, vice, query]",
+              "refine_every=100", "queries=4"]:
+        over += ["--override", o]
+    r = cli("study", "run", "quick", "--out", str(out), "--workers", "2", *over)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    report = (out / "report.md").read_text()
+    assert "## Refinement" in report
+    section = report.split("## Refinement")[1]
+    for mode in ("| off |", "| vice |", "| query |"):
+        assert mode in section
+    run = out / "runs" / "pendulum/sac/visual-dense@fast+query/seed0"
+    res = json.loads((run / "result.json").read_text())
+    # one frame per finished episode is a candidate: two 100-step episodes, two labels
+    asked = sum(len(np.load(f)["labels"]) for f in (run / "queries").iterdir())
+    assert res["train"]["refine"]["labels_used"] == asked == 2
+    # Table 4 holds the paper's system only: one visual-dense row per task and algorithm
+    table4 = report.split("## Table 4")[1].split("##")[0]
+    assert table4.count("vice") == 0

@@ -126,12 +126,15 @@ def train_run(
     verbose: int = 0,
     command: list[str] | None = None,
     lock_wait: float = 0,
+    demos: str | None = None,
 ) -> dict[str, Any]:
     """Train ``spec`` into folder ``out``; with ``resume``, continue from its newest sound
     checkpoint (or from its final model, when ``spec.steps`` grew past a finished run).
 
     One process at a time trains a run folder: a second one is refused (after waiting up
-    to ``lock_wait`` seconds) with an error naming the first.
+    to ``lock_wait`` seconds) with an error naming the first. ``demos``: a refining run's
+    demonstrations where ``spec.demos`` names none (a study's own; not part of the run's
+    identity).
     """
     out = Path(out)
     get_task(spec.task, threshold=spec.threshold)
@@ -151,7 +154,7 @@ def train_run(
     refining = None
     if spec.refine != "off":  # the demonstrations too, before any file is written
         assert classifier is not None
-        refining = prepare_refinement(spec, classifier)
+        refining = prepare_refinement(spec, classifier, demos)
         classifier = refining.clf
     ensure_dir(out, "run folder")
     with FolderLock(out, "run folder", wait=lock_wait):
@@ -170,15 +173,16 @@ class Refining:
     demos_sha256: str
 
 
-def prepare_refinement(spec: RunSpec, classifier: FrameClassifier) -> Refining:
+def prepare_refinement(spec: RunSpec, classifier: FrameClassifier,
+                       demos: str | None = None) -> Refining:
     """Load the demonstrations a refining run takes its positives from (``spec.demos``, else
-    the path recorded in the classifier), check them, embed their frames."""
+    ``demos``, else the path recorded in the classifier), check them, embed their frames."""
     from visreward.classifiers import SuccessClassifier
     from visreward.demos.dataset import load_dataset
 
     assert isinstance(classifier, SuccessClassifier)
     recorded = classifier.metadata.get("train_data")
-    path = spec.demos or recorded
+    path = spec.demos or demos or recorded
     if not path:
         raise ConfigError(
             f"refine {spec.refine!r} needs the demonstrations the classifier was trained on: "

@@ -15,7 +15,13 @@ import pandas as pd
 
 from visreward.io import write_text_atomic
 from visreward.report.curves import plot_curves
-from visreward.report.stats import paired, reward_tests, rliable_estimates, wilcoxon
+from visreward.report.stats import (
+    paired,
+    refine_improvement,
+    reward_tests,
+    rliable_estimates,
+    wilcoxon,
+)
 from visreward.report.tables import (
     classifier_table,
     gather_results,
@@ -100,11 +106,75 @@ def _health_section(df: pd.DataFrame) -> list[str]:
         "|---|---|---|",
     ]
     for _, r in vis.iterrows():
-        arch = f"@{r.reward_arch}" if r.reward_arch else ""  # "" for oracle runs
         lines.append(
-            f"| {r.task}/{r.algo}/{r.reward}{arch}/seed{r.seed} | {_p(r.agreement)} | "
+            f"| {r.slug} | {_p(r.agreement)} | "
             f"{'YES' if r.exploitation_suspected is True else 'no'} |"
         )
+    return [*lines, ""]
+
+
+def _refine_section(df: pd.DataFrame) -> list[str]:
+    """Refinement modes compared (visreward.refine): the same visual runs with the
+    classifier fixed (``off``, the paper's) and refined during RL."""
+    modes = [m for m in ("off", "vice", "query") if m in set(df.refine)]
+    modes += sorted(set(df.refine) - set(modes))
+    if modes == ["off"] or len(modes) < 2:
+        return []
+    vis = df[visual_mask(df.reward)]
+    lines = [
+        "## Refinement: the classifier fixed (off, the paper's) or learning during RL",
+        "",
+        "Per task, algorithm and visual reward: oracle success (%, mean ± std over seeds), "
+        "visual/oracle agreement on the visited states (mean), exploitation flags, labels "
+        "asked for (mean, max) and training steps/s. `dense` is the oracle's reward at the "
+        "same budget.",
+        "",
+        "| task | algo | reward | refine | success % | agreement | flags | labels | steps/s |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for (task, algo), g in df.groupby(["task", "algo"], sort=False):
+        dense = g[g.reward == "dense"]
+        if len(dense):
+            v = 100 * dense.success_rate
+            lines.append(f"| {task} | {algo} | dense | – | {v.mean():.1f} ± {v.std(ddof=0):.1f} "
+                         f"| – | – | – | {dense.steps_per_s.mean():.0f} |")
+        gv = vis[(vis.task == task) & (vis.algo == algo)]
+        for (reward, arch), h in gv.groupby(["reward", "reward_arch"]):
+            for m in modes:
+                r = h[h.refine == m]
+                if not len(r):
+                    continue
+                v = 100 * r.success_rate
+                flags = int((r.exploitation_suspected == True).sum())  # noqa: E712
+                labels = r.labels_used.fillna(0)
+                lines.append(
+                    f"| {task} | {algo} | {reward}@{arch} | {m} | {v.mean():.1f} ± "
+                    f"{v.std(ddof=0):.1f} | {_p(r.agreement.mean())} | {flags}/{len(r)} | "
+                    f"{labels.mean():.0f}, {labels.max():.0f} | {r.steps_per_s.mean():.0f} |"
+                )
+    lines += [
+        "",
+        "Each mode against `off`: paired Wilcoxon test on (task, algorithm, reward, "
+        "classifier, seed), and rliable's probability of improvement (stratified bootstrap "
+        "95% CI):",
+        "",
+        "| mode vs off | n | mean mode | mean off | p | P(mode > off) | 95% CI | note |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    keys = ("task", "algo", "reward", "reward_arch", "seed")
+    for m in modes:
+        if m == "off":
+            continue
+        x, y = paired(vis, "refine", m, "off", "success_rate", keys)
+        t = wilcoxon(x, y)
+        try:
+            poi = refine_improvement(vis, m)
+        except Exception:  # rliable needs a full matrix
+            poi = None
+        pp, ci = ("–", "–") if poi is None else (
+            f"{poi['point']:.3f}", f"[{poi['ci_low']:.3f}, {poi['ci_high']:.3f}]")
+        lines.append(f"| {m} | {t['n']} | {_p(t['mean_a'])} | {_p(t['mean_b'])} | "
+                     f"{_p(t['p'])} | {pp} | {ci} | {t['warning']} |")
     return [*lines, ""]
 
 
@@ -219,9 +289,15 @@ def write_report(root: str | Path) -> Path:
             f"/seed{r.seed}"
             for r in df.itertuples(index=False)
         ]
+    if "refine" not in df:  # a results.csv written before refinement existed
+        df["refine"] = "off"
+    df["refine"] = df.refine.fillna("off").astype(str)
+    if "labels_used" not in df:
+        df["labels_used"] = 0
     df = study_order(df, meta.get("config", {}))
     primary = primary_arch(df, meta.get("config", {}))
     everything = df
+    df = df[df.refine == "off"]  # the paper's system; refinement has its own section
     visual = visual_mask(df.reward)
     df = df[~visual | (df.reward_arch == primary) | (df.reward_arch == "")]
     curves = plot_curves(root, root / "curves.png", df)
@@ -267,6 +343,7 @@ def write_report(root: str | Path) -> Path:
             ]
         write_text_atomic(root / "tables" / "table5.tex", latex(h5, r5, "Training and test times"))
         lines += _stats_section(df) + _health_section(everything) + _differences(df)
-        lines += _downstream_section(everything, primary)
+        lines += _downstream_section(everything[everything.refine == "off"], primary)
+        lines += _refine_section(everything)
     write_text_atomic(root / "report.md", "\n".join(lines))
     return root / "report.md"

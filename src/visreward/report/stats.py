@@ -111,3 +111,34 @@ def rliable_estimates(df: pd.DataFrame, reps: int = 2000, seed: int = 0) -> dict
             }
     out["probability_of_improvement"] = poi
     return out
+
+
+def refine_improvement(df: pd.DataFrame, mode: str, reps: int = 1000, seed: int = 0
+                       ) -> dict[str, Any] | None:
+    """rliable's probability that refinement ``mode`` improves on ``off`` (95% CI), over
+    runs paired on (task, algorithm, reward, classifier, seed); one task column per task.
+    ``None`` without a full pair on every task."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    keys = ["algo", "reward", "reward_arch", "seed"]
+    mats = []
+    for m in (mode, "off"):
+        g = df[df.refine == m]
+        piv = g.pivot_table(index=keys, columns="task", values="success_rate")
+        mats.append(piv)
+    common = mats[0].index.intersection(mats[1].index)
+    tasks = sorted(set(mats[0].columns) & set(mats[1].columns))
+    if not len(common) or not tasks:
+        return None
+    a = mats[0].loc[common, tasks].dropna()
+    b = mats[1].loc[a.index, tasks].dropna()
+    a = a.loc[b.index]
+    if not len(a):
+        return None
+    np.random.seed(seed)
+    pairs = {"x": (a.to_numpy(float), b.to_numpy(float))}
+    p, c = rly.get_interval_estimates(pairs, metrics.probability_of_improvement, reps=reps)
+    return {"point": float(np.ravel(p["x"])[0]), "ci_low": float(np.ravel(c["x"][0])[0]),
+            "ci_high": float(np.ravel(c["x"][1])[0]), "runs": len(a),
+            "tasks": len(tasks)}

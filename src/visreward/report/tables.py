@@ -35,6 +35,8 @@ RESULT_COLUMNS = (
     "exploitation_suspected",
     "classifier",
     "reward_arch",
+    "refine",
+    "labels_used",
 )
 
 
@@ -85,6 +87,8 @@ def gather_results(root: str | Path, paths: Iterable[Path] | None = None) -> pd.
                 "exploitation_suspected": health.get("exploitation_suspected"),
                 "classifier": Path(s["classifier"]).stem if s.get("classifier") else "",
                 "reward_arch": _arch_of(s),
+                "refine": s.get("refine", "off"),
+                "labels_used": (tr.get("refine") or {}).get("labels_used", 0),
             }
         )
     df = pd.DataFrame(rows, columns=list(RESULT_COLUMNS))

@@ -50,6 +50,11 @@ class StudyConfig:
         plugins: modules of one's own (names, or ``.py`` paths taken from the current folder)
             that register tasks and the like (:mod:`visreward.plugins`); imported before the
             other names are checked, and in every worker.
+        refine: refinement modes (:mod:`visreward.refine`), a grid axis of the visual runs
+            whose reward reads the success head: ``[off]`` (the paper's), or e.g.
+            ``[off, vice, query]`` to train each such run once per mode.
+        refine_every: environment steps between refinement rounds.
+        queries: the label budget of each ``query`` run.
     """
 
     name: str
@@ -76,6 +81,9 @@ class StudyConfig:
     max_retries: int = 2
     engine: str = "sb3"
     plugins: tuple[str, ...] = ()
+    refine: tuple[str, ...] = ("off",)
+    refine_every: int = 2500
+    queries: int = 100
 
     def __post_init__(self) -> None:
         """Validate every field; one :class:`ConfigError` names every bad value."""
@@ -211,6 +219,20 @@ def _check(c: StudyConfig) -> list[str]:
                 )
     if not isinstance(c.classifier_train, dict):
         errors.append(f"classifier_train must be a mapping, got {c.classifier_train!r}")
+    from visreward.refine import REFINE_MODES
+
+    if not isinstance(c.refine, (list, tuple)) or not c.refine:
+        errors.append(f"refine must be a non-empty list of modes, got {c.refine!r}")
+    else:
+        for mode in c.refine:
+            if mode not in REFINE_MODES:
+                errors.append(f"refine: {UnknownNameError('refine mode', str(mode), REFINE_MODES)}")
+        if len(set(map(str, c.refine))) != len(c.refine):
+            errors.append(f"refine must not repeat a mode, got {list(c.refine)!r}")
+    if not _is_int(c.refine_every) or c.refine_every < 1:
+        errors.append(f"refine_every must be a positive integer, got {c.refine_every!r}")
+    if not _is_int(c.queries) or c.queries < 0:
+        errors.append(f"queries must be an integer >= 0, got {c.queries!r}")
     res = c.resources
     if not isinstance(res, dict) or set(res) - {"num_cpus", "num_gpus"}:
         errors.append(f"resources takes num_cpus and num_gpus, got {res!r}")
@@ -237,9 +259,14 @@ def parse_config(d: Any, source: str = "<dict>") -> StudyConfig:
             errors.append(f"missing key {key!r}")
     kwargs = {k: v for k, v in d.items() if k in known}
     for key in ("tasks", "algorithms", "rewards", "seeds", "classifiers", "reward_classifiers",
-                "plugins"):
+                "plugins", "refine"):
         if isinstance(kwargs.get(key), list):
             kwargs[key] = tuple(kwargs[key])
+    refine = kwargs.get("refine")
+    if isinstance(refine, (str, bool)):
+        refine = kwargs["refine"] = (refine,)  # one mode
+    if isinstance(refine, tuple):  # YAML 1.1 reads a bare `off` as false
+        kwargs["refine"] = tuple("off" if m is False else m for m in refine)
     plugins = kwargs.get("plugins")
     if isinstance(plugins, tuple) and all(isinstance(p, str) for p in plugins):
         from visreward.plugins import canonical

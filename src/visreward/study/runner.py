@@ -6,6 +6,7 @@ backend) -> results table -> report.
 
 from __future__ import annotations
 
+import itertools
 import json
 import sys
 import time
@@ -35,30 +36,42 @@ def _log(msg: str) -> None:
     print(f"[study {time.strftime('%H:%M:%S')}] {msg}", flush=True)
 
 
+def _refine_fields(cfg: StudyConfig, mode: str) -> dict[str, Any]:
+    """A run's refinement fields: the study's settings for a refining run; for the others
+    the defaults, so that a change of ``refine_every`` or ``queries`` leaves them done."""
+    if mode == "off":
+        return {}
+    return {"refine": mode, "refine_every": cfg.refine_every, "queries": cfg.queries}
+
+
 def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
     specs = []
     for task in cfg.tasks:
         for algo in cfg.algorithms:
             for reward in cfg.rewards:
-                visual = get_reward(reward).visual
-                for arch in cfg.reward_classifiers if visual else (None,):
-                    for seed in cfg.seeds:
-                        specs.append(
-                            RunSpec(
-                                task=task,
-                                algo=algo,
-                                reward=reward,
-                                seed=seed,
-                                steps=cfg.steps[task],
-                                classifier=str(store.classifier(task, arch)) if arch else None,
-                                overrides=dict(cfg.overrides.get(algo, {})),
-                                eval_every=min(cfg.curve_every, cfg.steps[task]),
-                                eval_episodes=cfg.curve_episodes,
-                                checkpoint_every=min(cfg.checkpoint_every, cfg.steps[task]),
-                                tag=arch or "",
-                                engine=cfg.engine,
-                            )
+                spec_r = get_reward(reward)
+                visual = spec_r.visual
+                modes = cfg.refine if visual and spec_r.head == "success" else ("off",)
+                for arch, mode, seed in itertools.product(
+                    cfg.reward_classifiers if visual else (None,), modes, cfg.seeds
+                ):
+                    specs.append(
+                        RunSpec(
+                            task=task,
+                            algo=algo,
+                            reward=reward,
+                            seed=seed,
+                            steps=cfg.steps[task],
+                            classifier=str(store.classifier(task, arch)) if arch else None,
+                            overrides=dict(cfg.overrides.get(algo, {})),
+                            eval_every=min(cfg.curve_every, cfg.steps[task]),
+                            eval_episodes=cfg.curve_episodes,
+                            checkpoint_every=min(cfg.checkpoint_every, cfg.steps[task]),
+                            tag=arch or "",
+                            engine=cfg.engine,
+                            **_refine_fields(cfg, mode),
                         )
+                    )
     return specs
 
 
@@ -334,6 +347,9 @@ def _run_locked(cfg: StudyConfig, store: Store, be: Any, backend: str, workers: 
             "eval_episodes": cfg.eval_episodes,
             "torch_threads": threads_per_worker(workers),
             "digest": digests[s.slug],
+            # a refining run's positives: the study's training demos (not in its hash, so
+            # that moving the study folder leaves its runs done)
+            "demos": str(store.demos(s.task, "train")) if s.refine != "off" else None,
             **for_workers(),  # the worker imports the driver's plugins first
         }
         for s in todo

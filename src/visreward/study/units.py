@@ -64,7 +64,7 @@ def execute_run(item: dict[str, Any]) -> dict[str, Any]:
                 done.rename(run_dir / f"result.json.damaged-{time.strftime('%Y%m%d-%H%M%S')}")
         (run_dir / "failed.json").unlink(missing_ok=True)
         try:
-            train = train_run(spec, run_dir, resume=True)
+            train = train_run(spec, run_dir, resume=True, demos=item.get("demos"))
             ev = evaluate_run(run_dir, int(item["eval_episodes"]), progress=False)
         except Exception as exc:
             from visreward.study.store import Store
