@@ -152,6 +152,7 @@ def _tiny(args: list[str], cwd: Path) -> list[str]:
     if args[:1] == ["train"]:
         steps = lambda v: str(tiny_steps(int(v)))  # noqa: E731
         args = _set_option(args, "--steps", steps)
+        args = _set_option(args, "--refine-every", steps)  # rounds keep their proportion
         args = _set_option(args, "--eval-every", lambda v: str(EVAL_EVERY), str(EVAL_EVERY))
         args = _set_option(args, "--eval-episodes", lambda v: "1", "1")
         args = _set_option(args, "--checkpoint-every", lambda v: str(EVAL_EVERY),

@@ -98,3 +98,30 @@ def test_bad_training_options(train_ds: DemoDataset) -> None:
                                      for e in small.episodes), task=small.task, seed=0)
     with pytest.raises(DatasetError, match="160"):
         train_classifier(odd, TINY_FAST)
+
+
+def test_ignore_band_leaves_out_near_threshold_failures(train_ds: DemoDataset) -> None:
+    """Failure frames within ignore_band x threshold of success are left out of training;
+    success frames and far failures stay. Without measures it is refused."""
+    import dataclasses
+
+    thr = 0.1
+    eps = []
+    for e in train_ds.episodes:  # failures at 2 x threshold before success, 10 x elsewhere
+        m = np.where(e.success, 0.0, 10 * thr)
+        first = int(np.argmax(e.success)) if e.success.any() else len(m)
+        m[max(0, first - 3):first] = 2 * thr
+        eps.append(dataclasses.replace(e, measures=m))
+    ds = dataclasses.replace(train_ds, episodes=tuple(eps),
+                             task={**train_ds.task, "threshold": thr})
+    near = sum(int(((~e.success) & (e.measures < 3 * thr)).sum()) for e in eps)
+    assert near > 0
+    clf, _ = train_classifier(ds, TINY_FAST, seed=0, **{**FAST_TRAIN, "epochs": 1},
+                              ignore_band=3)
+    cfg = clf.metadata["train_config"]
+    assert cfg["ignored_frames"] == near
+    assert cfg["train_frames"] + cfg["val_frames"] == sum(len(e) for e in eps) - near
+    with pytest.raises(DatasetError, match="ignore_band needs"):
+        train_classifier(train_ds, TINY_FAST, **{**FAST_TRAIN, "epochs": 1}, ignore_band=3)
+    with pytest.raises(ConfigError, match="ignore_band must be"):
+        train_classifier(ds, TINY_FAST, ignore_band=0.5)

@@ -68,6 +68,11 @@ class TrainConfig:
             load, so it is off unless asked for; ``epochs`` and ``patience`` bound the time.
         num_threads: PyTorch threads while training (``None``: keep the current count).
         kinds: episode kinds to train on (``None``: all).
+        ignore_band: leave out of training the failure frames whose oracle measure is below
+            ``ignore_band`` times the task's success threshold (e.g. 3: Fetch's frames 1 to
+            3 cm from the goal, which look like its successes within a pixel or two); 0,
+            the default, keeps every frame (Table 2 stays comparable). Needs simulator
+            demonstrations (recorded ones have no measure).
         progress_bar: show a tqdm bar with loss and validation metrics.
     """
 
@@ -87,6 +92,7 @@ class TrainConfig:
     max_minutes: float | None = None
     num_threads: int | None = None
     kinds: tuple[str, ...] | None = None
+    ignore_band: float = 0.0
     progress_bar: bool = True
 
     def __post_init__(self) -> None:
@@ -103,6 +109,10 @@ class TrainConfig:
         if not isinstance(self.augment_shift, int) or not 0 <= self.augment_shift < 80:
             raise ConfigError(f"augment_shift must be an integer in [0, 80), got "
                               f"{self.augment_shift!r}")
+        if not isinstance(self.ignore_band, int | float) or not (
+                self.ignore_band == 0 or self.ignore_band > 1):
+            raise ConfigError(f"ignore_band must be 0 (off) or a factor > 1 of the success "
+                              f"threshold, got {self.ignore_band!r}")
         if self.patience < 0 or self.min_delta < 0:
             raise ConfigError(f"patience and min_delta must be >= 0, got {self.patience}, "
                               f"{self.min_delta}")
@@ -185,6 +195,19 @@ def _validate(model: nn.Module, fs: FrameSet, batch_size: int) -> dict[str, floa
     return out
 
 
+def _outside_band(ds: DemoDataset, kinds: tuple[str, ...] | None, success: np.ndarray,
+                  band: float) -> np.ndarray:
+    """(N,) bool over ``ds.frame_set(kinds)``: False for failure frames whose oracle measure
+    is below ``band`` x the task's success threshold."""
+    eps = [e for e in ds.episodes if kinds is None or e.kind in kinds]
+    if any(e.measures is None for e in eps) or "threshold" not in ds.task:
+        raise DatasetError("ignore_band needs the simulator's measures and the task's "
+                           "threshold; these demonstrations (recorded?) have none")
+    measures = np.concatenate([np.asarray(e.measures, dtype=np.float64) for e in eps])
+    near = ~success & (measures < band * float(ds.task["threshold"]))
+    return ~near
+
+
 def train_classifier(train: DemoDataset, arch: str | ArchConfig = "tcnn", *,
                      config: TrainConfig | None = None,
                      **overrides: Any) -> tuple[SuccessClassifier, TrainHistory]:
@@ -211,6 +234,11 @@ def train_classifier(train: DemoDataset, arch: str | ArchConfig = "tcnn", *,
         raise DatasetError(f"architecture {arch_name!r} takes ({s}, {s}, 3) frames, the "
                            f"dataset has {train.image_shape}")
     fs = train.frame_set(cfg.kinds)
+    ignored = 0
+    if cfg.ignore_band:
+        keep = _outside_band(train, cfg.kinds, fs.success, cfg.ignore_band)
+        ignored = int((~keep).sum())
+        fs = fs.subset(keep)
     tr_mask, va_mask = split_by_episode(fs.episode, fs.success, cfg.val_fraction, cfg.seed)
     tr, va = fs.subset(tr_mask), fs.subset(va_mask)
     if len(tr) < 2:
@@ -278,7 +306,8 @@ def train_classifier(train: DemoDataset, arch: str | ArchConfig = "tcnn", *,
     history.seconds = time.perf_counter() - start
     best = history.records[history.best_epoch - 1] if history.best_epoch else {}
     metrics = {k: v for k, v in best.items() if k.startswith("val_")}
-    train_config = {**asdict(cfg), "arch": arch_name, "train_frames": len(tr),
+    train_config = {**asdict(cfg), "arch": arch_name, "ignored_frames": ignored,
+                    "train_frames": len(tr),
                     "val_frames": len(va), "val_episodes": sorted(set(va.episode.tolist())),
                     "best_epoch": history.best_epoch, "epochs_run": len(history.records),
                     "stop_reason": history.stop_reason, "seconds": history.seconds}
