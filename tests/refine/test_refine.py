@@ -202,3 +202,15 @@ def test_a_study_with_refinement_reports_the_modes_side_by_side(tmp_path):
     # Table 4 holds the paper's system only: one visual-dense row per task and algorithm
     table4 = report.split("## Table 4")[1].split("##")[0]
     assert table4.count("vice") == 0
+
+
+def test_a_run_shorter_than_its_health_interval_writes_one_row(tmp_path, demo_clf):
+    _, clf = demo_clf
+    s = RunSpec(task="pendulum", algo="td3", reward="visual-dense", seed=0, steps=300,
+                classifier=clf, overrides=TINY["td3"], eval_every=5000, eval_episodes=1,
+                checkpoint_every=5000, refine="vice", refine_every=200)
+    res = train_run(s, tmp_path / "run")
+    rows = _health(tmp_path / "run")
+    assert [int(r["step"]) for r in rows] == [300] and int(rows[0]["clf_step"]) == 200
+    assert res["health"]["tp"] + res["health"]["fp"] + res["health"]["fn"] + \
+        res["health"]["tn"] == 300

@@ -178,6 +178,9 @@ class RewardHealth(_Periodic):
             self.flush()
         return True
 
+    def _on_training_end(self) -> None:
+        self.flush()  # the steps since the last row (a run shorter than ``every`` has one)
+
     def flush(self) -> None:
         n = int(self.counts.sum())
         if n == 0:
