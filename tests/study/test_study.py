@@ -18,6 +18,8 @@ def test_presets_load():
     reduced = load_config("reduced")
     assert (len(reduced.tasks), len(reduced.algorithms), len(reduced.rewards)) == (4, 4, 4)
     assert reduced.seeds == (0, 1)
+    robot = load_config("robot")
+    assert robot.refine == ("off", "vice", "query") and robot.tasks == ("fetch-reach", "reacher")
 
 
 def test_config_errors_name_every_bad_value(tmp_path):
