@@ -177,6 +177,18 @@ def test_health_summary_flags_exploitation(tmp_path):
         "200,90,5,0,5,0.95,0.7,0.9\n")
     (tmp_path / "curve.csv").write_text("step,success_rate\n100,0.2\n200,0.9\n")
     assert not health_summary(tmp_path)["exploitation_suspected"]
+    # every visual success false, but a handful in the interval (7 of 5000 frames): no
+    # state is being sought, so no flag; 60 of 5000 (1.2%) is one
+    for fp, flagged in ((7, False), (60, True)):
+        (tmp_path / "health.csv").write_text(
+            "step,tp,fp,fn,tn,agreement,mean_visual_reward,mean_success_prob\n"
+            "5000,0,0,0,5000,1.0,-0.99,0.01\n"
+            f"10000,0,{fp},0,{5000 - fp},{1 - fp / 5000},-0.98,0.02\n")
+        (tmp_path / "curve.csv").write_text("step,success_rate\n5000,0.0\n10000,0.0\n")
+        h = health_summary(tmp_path)
+        assert h["last_false_success_share"] == 1.0
+        assert h["last_false_success_frames"] == pytest.approx(fp / 5000)
+        assert h["exploitation_suspected"] is flagged, fp
 
 
 def test_ppo_envs_in_worker_processes(tmp_path):

@@ -74,6 +74,11 @@ FALSE_SUCCESS_LIMIT = 0.25
 """Share of visual "success" decisions that the oracle calls failures, past which (with the
 learned reward rising) a run is flagged as exploiting its classifier."""
 
+FALSE_SUCCESS_MIN_FRAMES = 0.01
+"""...provided those false successes are at least this share of the interval's frames: a
+policy that never succeeds and passes a false "success" 7 times in 5000 frames (every one
+of its visual successes false, so a share of 100%) is not seeking that state."""
+
 
 def health_summary(run_dir: Path) -> dict[str, Any]:
     """Agreement with the oracle overall, and an exploitation flag.
@@ -81,7 +86,8 @@ def health_summary(run_dir: Path) -> dict[str, Any]:
     A run is flagged when its learned (visual) reward rose while either (a) the oracle
     success rate fell by more than 0.2 after its peak, or (b) in the last interval more than
     ``FALSE_SUCCESS_LIMIT`` of the states the visual reward called successes were oracle
-    failures (the policy found states the classifier wrongly rewards).
+    failures and those were at least ``FALSE_SUCCESS_MIN_FRAMES`` of the interval's frames
+    (the policy found states the classifier wrongly rewards, and keeps visiting them).
     """
     health, curve = run_dir / "health.csv", run_dir / "curve.csv"
     if not health.exists():
@@ -98,8 +104,12 @@ def health_summary(run_dir: Path) -> dict[str, Any]:
         last = rows[-1]
         called = int(last["tp"]) + int(last["fp"])
         false_share = int(last["fp"]) / called if called else 0.0
+        frames = called + int(last["fn"]) + int(last["tn"])
+        false_frames = int(last["fp"]) / frames if frames else 0.0
         out["last_false_success_share"] = round(false_share, 4)
-        if rising and false_share > FALSE_SUCCESS_LIMIT:
+        out["last_false_success_frames"] = round(false_frames, 4)
+        if (rising and false_share > FALSE_SUCCESS_LIMIT
+                and false_frames >= FALSE_SUCCESS_MIN_FRAMES):
             reasons.append(f"{false_share:.0%} of the visual successes in the last interval "
                            f"were oracle failures")
         if len(crows) >= 2:
