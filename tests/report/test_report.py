@@ -186,7 +186,9 @@ def test_visual_runs_are_those_the_reward_registry_calls_visual(monkeypatch):
                        "reward": ["dense", "learned"], "seed": [0, 0],
                        "train_wall_s": [60.0, 180.0], "test_ms_per_step": [1.0, 4.0],
                        "steps_per_s": [10.0, 10.0], "reward_arch": ["", "tcnn"],
-                       "agreement": [None, 0.8], "exploitation_suspected": [None, False]})
+                       "agreement": [None, 0.8], "exploitation_suspected": [None, False],
+                       "slug": ["pendulum/sac/dense/seed0",
+                                "pendulum/sac/learned@tcnn/seed0"]})
     assert visual_mask(df.reward).tolist() == [False, True]
     _, rows = table5(df)
     assert rows[0][2:8] == ["1.00", "3.00", "3.00", "1.00", "4.00", "4.00"]
