@@ -122,11 +122,15 @@ def test_added_runspec_fields_keep_stored_digests(tmp_path):
     from visreward.study.store import Store
 
     spec = RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, steps=10)
-    before = {k: v for k, v in spec.to_dict().items() if k not in ("tag", "engine")}
+    assert {"tag", "engine", "refine"} <= set(RunSpec.ADDED_FIELDS)
+    before = {k: v for k, v in spec.to_dict().items() if k not in RunSpec.ADDED_FIELDS}
     key = json.dumps([before, 5, ""], sort_keys=True, default=str)
     legacy = Store(tmp_path).run_digest(spec, 5, resolved=False)
     assert legacy == hashlib.sha256(key.encode()).hexdigest()[:16]
     assert Store(tmp_path).run_digest(replace(spec, tag="x"), 5, resolved=False) != legacy
+    vd = replace(spec, reward="visual-dense", classifier="c.pt")
+    assert (Store(tmp_path).run_digest(replace(vd, refine="vice"), 5, resolved=False)
+            != Store(tmp_path).run_digest(vd, 5, resolved=False))
 
 
 def test_the_run_digest_covers_the_resolved_hyperparameters(tmp_path, monkeypatch):
