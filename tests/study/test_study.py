@@ -122,8 +122,11 @@ def test_added_runspec_fields_keep_stored_digests(tmp_path):
     from visreward.study.store import Store
 
     spec = RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, steps=10)
-    assert {"tag", "engine", "refine"} <= set(RunSpec.ADDED_FIELDS)
-    before = {k: v for k, v in spec.to_dict().items() if k not in RunSpec.ADDED_FIELDS}
+    # listed here, not read from RunSpec, so that a field added without joining
+    # ADDED_FIELDS (and so changing every stored digest) fails this test
+    added = ("tag", "engine", "refine", "refine_every", "queries", "demos")
+    assert added == RunSpec.ADDED_FIELDS
+    before = {k: v for k, v in spec.to_dict().items() if k not in added}
     key = json.dumps([before, 5, ""], sort_keys=True, default=str)
     legacy = Store(tmp_path).run_digest(spec, 5, resolved=False)
     assert legacy == hashlib.sha256(key.encode()).hexdigest()[:16]
