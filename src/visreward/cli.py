@@ -9,7 +9,7 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from visreward.errors import VisrewardError
+from visreward.errors import ConfigError, VisrewardError
 
 Handler = Callable[[argparse.Namespace], int]
 
@@ -313,6 +313,36 @@ def _cmd_study_report(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- tuning -----------------------------------------------------------------------------
+def _cmd_tune(args: argparse.Namespace) -> int:
+    from visreward.tune.report import show
+
+    if args.show:
+        print(show(args.show))
+        return 0
+    missing = [f"--{k}" for k in ("task", "algo", "trials", "steps") if getattr(args, k) is None]
+    if missing:
+        raise ConfigError(f"visreward tune needs {', '.join(missing)} (or --show DIR)")
+    from visreward.tune import TuneConfig, tune
+
+    cfg = TuneConfig(
+        task=args.task, algo=args.algo, reward=args.reward, trials=args.trials,
+        steps=args.steps, engine=args.engine, seed=args.seed, eval_every=args.eval_every,
+        eval_episodes=args.eval_episodes, last_points=args.last_points,
+        params=tuple(p for p in (args.params or "").split(",") if p), space=args.space,
+        pruner=args.pruner, prune_warmup=args.prune_warmup,
+        startup_trials=args.startup_trials, classifier=args.classifier,
+        threshold=args.threshold,
+    )
+    out = args.out or f"tunes/{cfg.task}-{cfg.algo}-{cfg.reward}"
+    summary = tune(cfg, out, backend=args.backend, workers=args.workers,
+                   address=args.address, command=["visreward", *sys.argv[1:]])
+    print(show(out))
+    print(json.dumps({k: summary[k] for k in ("folder", "trials", "complete", "pruned",
+                                              "failed")}))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from visreward import __version__
 
@@ -424,6 +454,38 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--quiet", action="store_true")
     t.add_argument("set", nargs="*", metavar="key=value", help="hyperparameter overrides")
     t.set_defaults(func=_cmd_train)
+
+    tu = sub.add_parser("tune", help="search one task x algorithm x reward's hyperparameters "
+                        "(Optuna: TPE, pruned by the learning curve)")
+    tu.add_argument("--show", metavar="DIR", default=None,
+                    help="print a tuning's trials, best entry and importances; run nothing")
+    tu.add_argument("--task")
+    tu.add_argument("--algo", help="ddpg, td3, sac or ppo")
+    tu.add_argument("--reward", default="dense", help="the reward the trials train on")
+    tu.add_argument("--trials", type=int, help="trials in all (>= 1)")
+    tu.add_argument("--steps", type=int, help="environment steps per trial")
+    tu.add_argument("--engine", default="sb3", help="sb3 (PyTorch) or sbx (JAX)")
+    tu.add_argument("--seed", type=int, default=0, help="every trial's training seed")
+    tu.add_argument("--eval-every", type=_positive_int, default=None,
+                    help="steps between curve points (default: a tenth of --steps)")
+    tu.add_argument("--eval-episodes", type=_positive_int, default=10)
+    tu.add_argument("--last-points", type=int, default=3,
+                    help="curve points the objective averages")
+    tu.add_argument("--params", default=None, metavar="K1,K2",
+                    help="tune only these keys of the search space")
+    tu.add_argument("--space", default=None, help="a search-space YAML (default: packaged)")
+    tu.add_argument("--pruner", default="median", help="median, none or threshold=X")
+    tu.add_argument("--prune-warmup", type=int, default=None,
+                    help="steps before any pruning (default: a third of --steps)")
+    tu.add_argument("--startup-trials", type=int, default=5,
+                    help="random trials before TPE (and before the median pruner prunes)")
+    tu.add_argument("--classifier", default=None, help="a visual reward's classifier")
+    tu.add_argument("--threshold", type=float, default=None)
+    tu.add_argument("--backend", choices=("local", "ray"), default="local")
+    tu.add_argument("--workers", type=_positive_int, default=1)
+    tu.add_argument("--address", default=None, help="Ray cluster address (ray backend)")
+    tu.add_argument("--out", default=None, help="tuning folder (default: tunes/TASK-ALGO-REWARD)")
+    tu.set_defaults(func=_cmd_tune)
 
     e = sub.add_parser("evaluate", help="evaluate a trained run on seeded test episodes")
     e.add_argument("run_dir")

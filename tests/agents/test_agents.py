@@ -201,3 +201,42 @@ def test_ppo_envs_in_worker_processes(tmp_path):
     with pytest.raises(ConfigError, match="vec_env must be"):
         train_run(bad, tmp_path / "bad")
     assert not (tmp_path / "bad").exists()
+
+
+def test_reward_scale_scales_training_rewards_only():
+    from visreward.agents.spec import make_vec_env
+
+    spec = tiny_spec("sac")
+    plain, scaled = make_vec_env(spec, 1, None), make_vec_env(spec, 1, None, reward_scale=10)
+    plain.seed(3)
+    scaled.seed(3)
+    plain.reset()
+    scaled.reset()
+    for _ in range(3):
+        a = np.ones((1, 1), dtype=np.float32)
+        _, r1, _, _ = plain.step(a)
+        _, r2, _, _ = scaled.step(a)
+        assert r2[0] == pytest.approx(10 * r1[0]) and r1[0] != 0
+    with pytest.raises(ConfigError, match="reward_scale must be a number > 0"):
+        train_run(RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, steps=100,
+                          overrides={**TINY["sac"], "reward_scale": 0}), "unused")
+
+
+def test_curve_appends_in_an_old_files_columns(tmp_path):
+    from visreward.agents.callbacks import CURVE_FIELDS, _append_csv
+
+    path = tmp_path / "curve.csv"
+    old = [f for f in CURVE_FIELDS if f != "mean_final_measure"]  # written before it existed
+    path.write_text(",".join(old) + "\n" + ",".join("1" for _ in old) + "\n")
+    _append_csv(path, CURVE_FIELDS, {f: 2 for f in CURVE_FIELDS})
+    rows = list(csv.DictReader(path.open()))
+    assert len(rows) == 2 and set(rows[1]) == set(old) and rows[1]["step"] == "2"
+
+
+def test_on_curve_false_stops_training(tmp_path):
+    seen = []
+    res = train_run(tiny_spec("sac", steps=300), tmp_path / "r",
+                    on_curve=lambda row: seen.append(row["step"]) or False)
+    assert seen == [100] and res["steps"] == 100 and res["stopped_early"] is True
+    rows = list(csv.DictReader((tmp_path / "r" / "curve.csv").open()))
+    assert [int(r["step"]) for r in rows] == [100] and float(rows[0]["mean_final_measure"]) >= 0

@@ -47,7 +47,9 @@ ACTION_NOISE: dict[str, Any] = {
 """``action_noise`` values: exploration noise of scale ``action_noise_std`` (off-policy)."""
 
 # keys consumed by visreward rather than passed to the SB3 constructor
-_OWN_KEYS = {"n_envs", "vec_env", "action_noise", "action_noise_std"}
+_OWN_KEYS = {"n_envs", "vec_env", "action_noise", "action_noise_std", "reward_scale"}
+"""``reward_scale``: the training rewards are multiplied by it (not the learning curve's
+oracle returns, nor the evaluation's)."""
 
 
 def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
@@ -100,6 +102,9 @@ def check_hyperparams(algo: str, params: dict[str, Any], engine: str = DEFAULT_E
     std = params.get("action_noise_std", 0.1)
     if not isinstance(std, (int, float)) or isinstance(std, bool) or not std > 0:
         raise ConfigError(f"action_noise_std must be a number > 0, got {std!r}")
+    scale = params.get("reward_scale", 1)
+    if not isinstance(scale, (int, float)) or isinstance(scale, bool) or not scale > 0:
+        raise ConfigError(f"reward_scale must be a number > 0, got {scale!r}")
     if bad:
         hints = []
         for k in bad:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +24,10 @@ CURVE_FIELDS = (
     "mean_oracle_dense_return",
     "mean_train_return",
     "wall_s",
+    "mean_final_measure",
 )
+"""``mean_final_measure``: the oracle measure (|phi| or distance) at the episodes' last step,
+the tie-break of ``visreward tune``; a curve written before it was added lacks it."""
 HEALTH_FIELDS = (
     "step",
     "tp",
@@ -38,9 +42,10 @@ HEALTH_FIELDS = (
 
 def run_oracle_episodes(
     model: Any, env: gym.Env, task: Task, seeds: list[int]
-) -> tuple[list[bool], list[int], list[float]]:
-    """Deterministic policy on seeded episodes: (successes, lengths, oracle dense returns)."""
-    succ, lens, rets = [], [], []
+) -> tuple[list[bool], list[int], list[float], list[float]]:
+    """Deterministic policy on seeded episodes: (successes, lengths, oracle dense returns,
+    final oracle measures)."""
+    succ, lens, rets, final = [], [], [], []
     for s in seeds:
         obs, _ = env.reset(seed=s)
         measures = []
@@ -54,13 +59,21 @@ def run_oracle_episodes(
         succ.append(episode_success(m, task.threshold))
         lens.append(episode_length(m, task.threshold))
         rets.append(float(-m.sum()))
-    return succ, lens, rets
+        final.append(float(m[-1]))
+    return succ, lens, rets, final
 
 
 def _append_csv(path: Path, fields: tuple[str, ...], row: dict[str, Any]) -> None:
+    """Append ``row``; to a file begun by an older version (a resumed run), in that file's
+    own columns, so that no row is written out of line with its header."""
     new = not path.exists()
+    if not new:
+        with path.open(newline="") as f:
+            header = next(csv.reader(f), None)
+        if header and tuple(header) != tuple(fields):
+            fields = tuple(header)
     with path.open("a", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=fields)
+        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
         if new:
             w.writeheader()
         w.writerow(row)
@@ -103,6 +116,11 @@ class _Periodic(BaseCallback):
         return True
 
 
+CurveHook = Callable[[dict[str, Any]], bool]
+"""Called with each learning-curve row; returning False stops the training there (how
+``visreward tune`` prunes a poor trial)."""
+
+
 class LearningCurve(_Periodic):
     """Every ``every`` steps, the oracle success rate of a short deterministic evaluation."""
 
@@ -114,20 +132,27 @@ class LearningCurve(_Periodic):
         every: int,
         seeds: list[int],
         start_wall: float = 0.0,
+        on_record: CurveHook | None = None,
     ) -> None:
         super().__init__(every)
         self.path, self.env, self.task, self.seeds = path, env, task, seeds
         self.start_wall = start_wall
+        self.on_record = on_record
         self._t0 = time.perf_counter()
         self.last_step = -1
+        self.stopped = False
 
     def _on_step(self) -> bool:
         if self._due():
-            self.record()
+            row = self.record()
+            if self.on_record is not None and not self.on_record(row):
+                self.stopped = True
+                return False
         return True
 
-    def record(self) -> None:
-        succ, lens, rets = run_oracle_episodes(self.model, self.env, self.task, self.seeds)
+    def record(self) -> dict[str, Any]:
+        succ, lens, rets, final = run_oracle_episodes(self.model, self.env, self.task,
+                                                      self.seeds)
         buf: Any = self.model.ep_info_buffer or []
         train_ret = float(np.mean([e["r"] for e in buf])) if buf else float("nan")
         row = {
@@ -137,11 +162,13 @@ class LearningCurve(_Periodic):
             "mean_oracle_dense_return": float(np.mean(rets)),
             "mean_train_return": train_ret,
             "wall_s": round(self.start_wall + time.perf_counter() - self._t0, 2),
+            "mean_final_measure": float(np.mean(final)),
         }
         _append_csv(self.path, CURVE_FIELDS, row)
         self.last_step = self.num_timesteps
         self.logger.record("eval/oracle_success_rate", row["success_rate"])
         self.logger.record("eval/mean_length", row["mean_length"])
+        return row
 
 
 class RewardHealth(_Periodic):

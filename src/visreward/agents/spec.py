@@ -9,7 +9,7 @@ from typing import Any
 
 import gymnasium as gym
 from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecEnvWrapper
 
 from visreward.agents.algos import ALGORITHMS
 from visreward.agents.engines import DEFAULT_ENGINE, get_engine
@@ -206,14 +206,34 @@ def env_factory(spec: RunSpec, render: bool | None = None) -> Callable[[], gym.E
     return make
 
 
+class VecScaleReward(VecEnvWrapper):
+    """Multiplies the rewards by ``scale`` (the ``reward_scale`` hyperparameter); the
+    Monitor inside records the unscaled episode returns."""
+
+    def __init__(self, venv: VecEnv, scale: float) -> None:
+        super().__init__(venv)
+        self.scale = float(scale)
+
+    def reset(self) -> Any:
+        return self.venv.reset()
+
+    def step_wait(self) -> Any:
+        obs, rewards, dones, infos = self.venv.step_wait()
+        return obs, rewards * self.scale, dones, infos
+
+
 def make_vec_env(
-    spec: RunSpec, n_envs: int, classifier: FrameClassifier | None, subprocess: bool = False
+    spec: RunSpec, n_envs: int, classifier: FrameClassifier | None, subprocess: bool = False,
+    reward_scale: float = 1.0,
 ) -> VecEnv:
     """The training ``VecEnv``; for visual rewards frames are scored in one batched forward
-    (and kept in each step's ``info`` for a ``query`` refinement's labeller)."""
+    (and kept in each step's ``info`` for a ``query`` refinement's labeller); rewards times
+    ``reward_scale``."""
     fns = [env_factory(spec) for _ in range(n_envs)]
     venv: VecEnv = SubprocVecEnv(fns) if subprocess and n_envs > 1 else DummyVecEnv(fns)
     if get_reward(spec.reward).visual:
         assert classifier is not None
         venv = VecVisualReward(venv, classifier, spec.reward, keep_frames=spec.refine == "query")
+    if reward_scale != 1:
+        venv = VecScaleReward(venv, reward_scale)
     return venv

@@ -30,7 +30,13 @@ from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from visreward.agents.algos import build_model, check_hyperparams, hyperparams
-from visreward.agents.callbacks import Checkpoint, LearningCurve, RewardHealth, truncate_csv
+from visreward.agents.callbacks import (
+    Checkpoint,
+    CurveHook,
+    LearningCurve,
+    RewardHealth,
+    truncate_csv,
+)
 from visreward.agents.checkpoints import CheckpointRef, load_latest, save_checkpoint
 from visreward.agents.engines import get_engine
 from visreward.agents.spec import (
@@ -137,6 +143,7 @@ def train_run(
     command: list[str] | None = None,
     lock_wait: float = 0,
     demos: str | None = None,
+    on_curve: CurveHook | None = None,
 ) -> dict[str, Any]:
     """Train ``spec`` into folder ``out``; with ``resume``, continue from its newest sound
     checkpoint (or from its final model, when ``spec.steps`` grew past a finished run).
@@ -144,7 +151,8 @@ def train_run(
     One process at a time trains a run folder: a second one is refused (after waiting up
     to ``lock_wait`` seconds) with an error naming the first. ``demos``: a refining run's
     demonstrations where ``spec.demos`` names none (a study's own; not part of the run's
-    identity).
+    identity). ``on_curve``: called with each learning-curve row; when it returns False the
+    training stops there, and ``train.json`` says ``stopped_early`` (a pruned tuning trial).
     """
     out = Path(out)
     get_task(spec.task, threshold=spec.threshold)
@@ -153,6 +161,10 @@ def train_run(
     if torch_threads:
         engine.set_threads(torch_threads)  # before the engine's first import (XLA's flags)
     check_hyperparams(spec.algo, params, spec.engine)
+    scale = params.get("reward_scale", 1)
+    if spec.refine != "off" and scale != 1:
+        raise ConfigError(f"reward_scale={scale!r}: a refining run recomputes its stored "
+                          f"rewards unscaled; use reward_scale 1 with refine {spec.refine!r}")
     vec_kind = params.get("vec_env", "dummy")
     if vec_kind not in ("dummy", "subproc"):
         raise ConfigError(f"vec_env must be 'dummy' or 'subproc', got {vec_kind!r}")
@@ -169,7 +181,7 @@ def train_run(
     ensure_dir(out, "run folder")
     with FolderLock(out, "run folder", wait=lock_wait):
         return _train_locked(spec, out, params, classifier, resume, n_envs, verbose, command,
-                             refining)
+                             refining, on_curve)
 
 
 @dataclass
@@ -256,6 +268,7 @@ def _train_locked(
     verbose: int,
     command: list[str] | None,
     refining: Refining | None = None,
+    on_curve: CurveHook | None = None,
 ) -> dict[str, Any]:
     task = get_task(spec.task, threshold=spec.threshold)
     finished = _check_folder(spec, out, resume)
@@ -279,7 +292,8 @@ def _train_locked(
 
     n = int(n_envs or params.get("n_envs", 1))
     # subproc: each env steps and renders in its own process (the classifier stays here)
-    venv = make_vec_env(spec, n, classifier, subprocess=params.get("vec_env") == "subproc")
+    venv = make_vec_env(spec, n, classifier, subprocess=params.get("vec_env") == "subproc",
+                        reward_scale=float(params.get("reward_scale", 1)))
     cls = get_engine(spec.engine).algo_class(spec.algo)
 
     refiner = None
@@ -317,7 +331,8 @@ def _train_locked(
 
     eval_env = env_factory(spec, render=False)()
     seeds = [CURVE_SEED + i for i in range(spec.eval_episodes)]
-    curve = LearningCurve(out / "curve.csv", eval_env, task, spec.eval_every, seeds, prior_wall)
+    curve = LearningCurve(out / "curve.csv", eval_env, task, spec.eval_every, seeds, prior_wall,
+                          on_record=on_curve)
     t0 = time.perf_counter()
 
     def extra() -> dict[str, Any]:
@@ -346,7 +361,7 @@ def _train_locked(
             progress_bar=verbose > 0,
         )
     wall = prior_wall + time.perf_counter() - t0
-    if curve.last_step != model.num_timesteps and remaining > 0:
+    if curve.last_step != model.num_timesteps and remaining > 0 and not curve.stopped:
         curve.num_timesteps = model.num_timesteps
         curve.record()  # the curve always ends at the final step
     save_checkpoint(model, ckpt, {"wall_s": round(wall, 2)}, write_files)
@@ -368,6 +383,8 @@ def _train_locked(
         "torch_threads": torch.get_num_threads(),
         "health": health_summary(out),
     }
+    if curve.stopped:
+        result["stopped_early"] = True
     if refiner is not None:
         result["refine"] = {**refiner.stats, "mode": spec.refine,
                             "collapsed": bool(refiner.stats["collapsed_at"])}
