@@ -159,6 +159,8 @@ def _tiny(args: list[str], cwd: Path) -> list[str]:
                            str(EVAL_EVERY))
         algo = args[args.index("--algo") + 1] if "--algo" in args else ""
         return _add_key_values(args, TINY_HYPERPARAMS.get(algo, {}), {"--resume", "--quiet"})
+    if args[:1] == ["tune"] and "--validate" in args:
+        return _set_option(args, "--episodes", lambda v: "1", "1")
     if args[:1] == ["tune"] and "--show" not in args:
         args = _set_option(args, "--steps", lambda v: str(tiny_steps(int(v))))
         args = _set_option(args, "--eval-every", lambda v: str(EVAL_EVERY), str(EVAL_EVERY))

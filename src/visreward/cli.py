@@ -320,6 +320,20 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     if args.show:
         print(show(args.show))
         return 0
+    if args.validate:
+        from visreward.tune.validate import table, validate
+
+        try:
+            seeds = [int(x) for x in (args.seeds or "").split(",") if x.strip()]
+        except ValueError:
+            raise ConfigError(f"--seeds must be integers separated by commas, got "
+                              f"{args.seeds!r}") from None
+        summary = validate(args.validate, seeds, steps=args.steps,
+                           episodes=args.episodes, workers=args.workers,
+                           backend=args.backend, address=args.address,
+                           command=["visreward", *sys.argv[1:]])
+        print(table(summary))
+        return 0
     missing = [f"--{k}" for k in ("task", "algo", "trials", "steps") if getattr(args, k) is None]
     if missing:
         raise ConfigError(f"visreward tune needs {', '.join(missing)} (or --show DIR)")
@@ -459,6 +473,13 @@ def build_parser() -> argparse.ArgumentParser:
                         "(Optuna: TPE, pruned by the learning curve)")
     tu.add_argument("--show", metavar="DIR", default=None,
                     help="print a tuning's trials, best entry and importances; run nothing")
+    tu.add_argument("--validate", metavar="DIR", default=None,
+                    help="train the packaged and the tuned entry of a tuning on --seeds it "
+                    "never used, at its budget (or --steps), and compare their test success")
+    tu.add_argument("--seeds", default=None, metavar="S1,S2",
+                    help="--validate: the seeds (not the tuning's --seed)")
+    tu.add_argument("--episodes", type=_positive_int, default=100,
+                    help="--validate: test episodes per run")
     tu.add_argument("--task")
     tu.add_argument("--algo", help="ddpg, td3, sac or ppo")
     tu.add_argument("--reward", default="dense", help="the reward the trials train on")

@@ -164,3 +164,24 @@ def test_objective_one_more_success_outweighs_any_distance():
 
 def test_optuna_is_the_pinned_version():
     assert optuna.__version__ == "5.1.0"
+
+
+def test_validate_compares_packaged_and_tuned_on_new_seeds(tmp_path, capsys):
+    out = tmp_path / "tune"
+    assert main(["tune", *ARGS, "--trials", "1", "--pruner", "none", "--out", str(out)]) == 0
+    assert main(["tune", "--validate", str(out), "--seeds", "0"]) == 2  # the tuning's seed
+    assert "seed 0 trained every trial" in capsys.readouterr().err
+    assert main(["tune", "--validate", str(out), "--seeds", "1", "--steps", "1200",
+                 "--episodes", "2"]) == 0
+    summary = json.loads((out / "validation.json").read_text())
+    assert [(r["arm"], r["seed"]) for r in summary["runs"]] == [("packaged", 1), ("tuned", 1)]
+    tuned = json.loads((out / "validation" / "tuned" / "seed1" / "config.json").read_text())
+    trial = json.loads((out / "trials" / "trial-0000" / "config.json").read_text())
+    assert tuned["hyperparams"] == trial["hyperparams"]  # the trial's, whole
+    assert tuned["spec"]["seed"] == 1 and tuned["spec"]["steps"] == 1200
+    packaged = json.loads((out / "validation" / "packaged" / "seed1" / "config.json").read_text())
+    assert packaged["spec"]["overrides"] == {}
+    for arm in ("packaged", "tuned"):
+        ev = json.loads((out / "validation" / arm / "seed1" / "eval.json").read_text())
+        assert ev["episodes"] == 2
+    assert "| packaged |" in (out / "validation.md").read_text()

@@ -1,0 +1,137 @@
+"""``visreward tune --validate DIR``: the tuned entry against the packaged one, at an equal
+budget, on seeds the tuning never trained on, each run evaluated on test episodes.
+
+Writes ``DIR/validation/{packaged,tuned}/seed<N>/`` (run folders: a killed validation
+resumes, and a finished run is not redone) and ``DIR/validation.md`` / ``.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from visreward.agents.spec import RunSpec
+from visreward.errors import ConfigError
+from visreward.io import write_json_atomic, write_text_atomic
+from visreward.tune.report import load_best, open_study
+
+ARMS = ("packaged", "tuned")
+
+
+def _validate_one(item: dict[str, Any]) -> dict[str, Any]:
+    """Train (or resume) one run folder and evaluate it; picklable for the backends."""
+    threads = int(item.get("threads") or 1)
+    os.environ.setdefault("OMP_NUM_THREADS", str(threads))
+    from visreward.agents.engines import set_xla_threads
+
+    set_xla_threads(threads)
+    import torch
+
+    torch.set_num_threads(threads)
+    from visreward.agents.evaluate import evaluate_run
+    from visreward.agents.train import train_run
+
+    spec = RunSpec.from_dict(item["spec"])
+    run_dir = Path(item["run_dir"])
+    train = train_run(spec, run_dir, resume=True, torch_threads=threads,
+                      command=item.get("command"))
+    done = run_dir / "eval.json"
+    if done.exists() and json.loads(done.read_text()).get("episodes") == item["episodes"]:
+        ev = json.loads(done.read_text())
+    else:
+        ev = evaluate_run(run_dir, item["episodes"], progress=False)
+    return {"arm": item["arm"], "seed": spec.seed, "success_rate": ev["success_rate"],
+            "mean_episode_length": ev["mean_episode_length"], "wall_s": train["wall_s"],
+            "steps_per_s": train["steps_per_s"]}
+
+
+def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
+             episodes: int = 100, workers: int = 1, backend: str = "local",
+             address: str | None = None, eval_every: int | None = None,
+             command: list[str] | None = None, log: Any = print) -> dict[str, Any]:
+    """Train the packaged and the tuned entry on ``seeds`` for ``steps`` (default: the
+    tuning's), evaluate each on ``episodes`` test episodes, write the table."""
+    from visreward.study.backends import make_backend, threads_per_worker
+
+    folder = Path(folder)
+    study = open_study(folder)
+    cfg = study.user_attrs["config"]
+    best = load_best(folder)[cfg["task"]]
+    # the best trial's resolved hyperparameters, whole: best.yaml holds what differs from the
+    # file's default (a task block), which as overrides would keep the packaged task keys
+    done = [t for t in study.get_trials(deepcopy=False) if t.state.name == "COMPLETE"]
+    win = max(done, key=lambda t: (t.value, -t.number))
+    tuned = json.loads((folder / win.user_attrs["run_dir"] / "config.json").read_text())[
+        "hyperparams"]
+    used = int(cfg["seed"])
+    if not seeds:
+        raise ConfigError("--seeds needs at least one seed")
+    if used in seeds:
+        raise ConfigError(f"seed {used} trained every trial of the tuning; validate on other "
+                          f"seeds (e.g. --seeds {used + 1},{used + 2},{used + 3})")
+    steps = int(steps or cfg["steps"])
+    every = eval_every or cfg.get("eval_every") or max(1, steps // 10)
+    be = make_backend(backend, workers, address)
+    threads = threads_per_worker(workers) if backend == "local" else 1
+    items = []
+    for arm in ARMS:
+        for seed in seeds:
+            spec = RunSpec(task=cfg["task"], algo=cfg["algo"], reward=cfg["reward"], seed=seed,
+                           steps=steps, classifier=cfg.get("classifier"),
+                           overrides=dict(tuned) if arm == "tuned" else {},
+                           eval_every=every, eval_episodes=int(cfg["eval_episodes"]),
+                           checkpoint_every=max(every, steps // 4),
+                           threshold=cfg.get("threshold"), engine=cfg["engine"])
+            items.append({"spec": spec.to_dict(), "arm": arm, "episodes": episodes,
+                          "run_dir": str(folder / "validation" / arm / f"seed{seed}"),
+                          "threads": threads, "command": command})
+    log(f"tune: validating {cfg['algo']} on {cfg['task']}: packaged vs tuned, seeds "
+        f"{seeds}, {steps} steps, {episodes} test episodes each ({len(items)} runs)")
+    results: list[dict[str, Any]] = []
+    failed: list[str] = []
+
+    def on_event(kind: str, item: dict[str, Any], payload: Any) -> None:
+        if kind == "done":
+            results.append(payload)
+            log(f"tune: {payload['arm']} seed {payload['seed']}: success "
+                f"{payload['success_rate']:.2f} ({len(results)}/{len(items)})")
+        elif kind == "failed":
+            failed.append(f"{item['run_dir']}: {type(payload).__name__}: {payload}")
+            log(f"tune: {failed[-1]}")
+
+    be.run(_validate_one, items, on_event)
+    if failed:
+        raise ConfigError(f"{len(failed)} validation run(s) failed (run the same command to "
+                          f"resume): {'; '.join(failed)}")
+    summary = {"task": cfg["task"], "algo": cfg["algo"], "reward": cfg["reward"],
+               "engine": cfg["engine"], "steps": steps, "episodes": episodes,
+               "seeds": seeds, "tuned_trial": win.number, "tuned_entry": best, "runs": sorted(
+                   results, key=lambda r: (ARMS.index(r["arm"]), r["seed"]))}
+    for arm in ARMS:
+        rates = [r["success_rate"] for r in results if r["arm"] == arm]
+        summary[arm] = {"mean_success": float(np.mean(rates)), "min_success": min(rates),
+                        "max_success": max(rates)}
+    write_json_atomic(folder / "validation.json", summary)
+    write_text_atomic(folder / "validation.md", table(summary, command))
+    return summary
+
+
+def table(summary: dict[str, Any], command: list[str] | None = None) -> str:
+    seeds = summary["seeds"]
+    head = (f"{summary['algo']} on {summary['task']} ({summary['reward']}, engine "
+            f"{summary['engine']}), {summary['steps']} steps, success over "
+            f"{summary['episodes']} test episodes per seed")
+    lines = [head, "", "| entry | " + " | ".join(f"seed {s}" for s in seeds) + " | mean |",
+             "|---|" + "---|" * (len(seeds) + 1)]
+    for arm in ARMS:
+        by = {r["seed"]: r["success_rate"] for r in summary["runs"] if r["arm"] == arm}
+        cells = [f"{by[s]:.0%}" for s in seeds]
+        lines.append(f"| {arm} | " + " | ".join(cells) +
+                     f" | {summary[arm]['mean_success']:.0%} |")
+    if command:
+        lines += ["", "Command: " + " ".join(command)]
+    return "\n".join(lines) + "\n"
