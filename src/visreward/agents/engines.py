@@ -96,6 +96,16 @@ def set_xla_threads(threads: int) -> None:
     os.environ["XLA_FLAGS"] = f"{flags} {extra}".strip()
 
 
+def pin_worker_threads(threads: int) -> None:
+    """A worker process's CPU threads: OpenMP, XLA (before JAX is first imported) and
+    PyTorch, so that N workers do not oversubscribe the cores."""
+    os.environ.setdefault("OMP_NUM_THREADS", str(threads))
+    set_xla_threads(threads)
+    import torch
+
+    torch.set_num_threads(threads)
+
+
 ENGINES: Registry[Engine] = Registry("engine")
 ENGINES.register("sb3", Engine("sb3", "stable_baselines3", ".venv/bin/pip install -e ."))
 ENGINES.register(

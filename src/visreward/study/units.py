@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from pathlib import Path
@@ -36,13 +35,9 @@ def execute_run(item: dict[str, Any]) -> dict[str, Any]:
     a damaged one (e.g. zero bytes after a power loss) is kept aside and the run resumed.
     """
     threads = int(item.get("torch_threads") or 1)
-    os.environ.setdefault("OMP_NUM_THREADS", str(threads))
-    from visreward.agents.engines import set_xla_threads
+    from visreward.agents.engines import pin_worker_threads
 
-    set_xla_threads(threads)  # before JAX's first import, for runs on the sbx engine
-    import torch
-
-    torch.set_num_threads(threads)
+    pin_worker_threads(threads)  # XLA's before JAX's first import, for runs on sbx
     from visreward.plugins import load_plugins
 
     load_plugins(item.get("plugins", ()), source="work item",

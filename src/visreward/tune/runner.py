@@ -22,7 +22,6 @@ outweighs any distance. Each curve point is reported to the pruner the same way 
 from __future__ import annotations
 
 import csv
-import os
 import sys
 import time
 import warnings
@@ -217,13 +216,9 @@ def run_trial(item: dict[str, Any]) -> dict[str, Any]:
     """One trial, in a worker: ask the study for parameters, train a run folder with them
     (pruned by its curve), tell the study the outcome. Picklable for the backends."""
     threads = int(item.get("threads") or 1)
-    os.environ.setdefault("OMP_NUM_THREADS", str(threads))
-    from visreward.agents.engines import set_xla_threads
+    from visreward.agents.engines import pin_worker_threads
 
-    set_xla_threads(threads)
-    import torch
-
-    torch.set_num_threads(threads)
+    pin_worker_threads(threads)
     from visreward.agents.train import train_run
 
     optuna = _optuna()

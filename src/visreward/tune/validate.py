@@ -8,7 +8,6 @@ resumes, and a finished run is not redone) and ``DIR/validation.md`` / ``.json``
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 from typing import Any
 
@@ -25,13 +24,9 @@ ARMS = ("packaged", "tuned")
 def _validate_one(item: dict[str, Any]) -> dict[str, Any]:
     """Train (or resume) one run folder and evaluate it; picklable for the backends."""
     threads = int(item.get("threads") or 1)
-    os.environ.setdefault("OMP_NUM_THREADS", str(threads))
-    from visreward.agents.engines import set_xla_threads
+    from visreward.agents.engines import pin_worker_threads
 
-    set_xla_threads(threads)
-    import torch
-
-    torch.set_num_threads(threads)
+    pin_worker_threads(threads)
     from visreward.agents.evaluate import evaluate_run
     from visreward.agents.train import train_run
 
