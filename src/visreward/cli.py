@@ -346,7 +346,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         params=tuple(p for p in (args.params or "").split(",") if p), space=args.space,
         pruner=args.pruner, prune_warmup=args.prune_warmup,
         startup_trials=args.startup_trials, classifier=args.classifier,
-        threshold=args.threshold,
+        threshold=args.threshold, packaged_first=not args.no_packaged_first,
     )
     out = args.out or f"tunes/{cfg.task}-{cfg.algo}-{cfg.reward}"
     summary = tune(cfg, out, backend=args.backend, workers=args.workers,
@@ -500,6 +500,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="steps before any pruning (default: a third of --steps)")
     tu.add_argument("--startup-trials", type=int, default=5,
                     help="random trials before TPE (and before the median pruner prunes)")
+    tu.add_argument("--no-packaged-first", action="store_true",
+                    help="do not make the packaged entry a new tuning's first trial")
     tu.add_argument("--classifier", default=None, help="a visual reward's classifier")
     tu.add_argument("--threshold", type=float, default=None)
     tu.add_argument("--backend", choices=("local", "ray"), default="local")

@@ -64,6 +64,10 @@ def test_tune_writes_outputs_and_resumes_after_kill(tmp_path):
         assert trials[number].state.name == "FAIL"
         again = [t for t in trials if t.number > number and t.params == trials[number].params]
         assert again and again[0].state.name in ("COMPLETE", "PRUNED")
+    # the first trial was the packaged entry (every tuned key's packaged value is in range)
+    assert trials[0].user_attrs.get("packaged") is True
+    cfg0 = json.loads((out / trials[0].user_attrs["run_dir"] / "config.json").read_text())
+    assert cfg0["spec"]["overrides"] == {}
     # the outputs
     best = yaml.safe_load((out / "best.yaml").read_text())
     assert list(best) == ["pendulum"]
@@ -79,7 +83,7 @@ def test_tune_writes_outputs_and_resumes_after_kill(tmp_path):
     win = max((t for t in trials if t.state.name == "COMPLETE"), key=lambda t: t.value)
     assert entry.get("learning_rate", 0.001) == pytest.approx(win.params["learning_rate"])
     text = show(out)
-    assert "| trial | state |" in text and "best entry" in text
+    assert "| trial | state |" in text and "best entry" in text and "packaged |" in text
     # a third call finds the tuning done and runs nothing
     n = len(trials)
     assert main(["tune", *ARGS, "--trials", "3", "--out", str(out)]) == 0

@@ -52,7 +52,7 @@ def trial_rows(study: Any) -> list[dict[str, Any]]:
             "objective": None if t.value is None else round(float(t.value), 5),
             "success": a.get("success"), "final_measure": a.get("final_measure"),
             "steps": a.get("steps"), "wall_s": a.get("wall_s"), **t.params,
-            "error": a.get("error", ""),
+            "entry": "packaged" if a.get("packaged") else "", "error": a.get("error", ""),
         })
     return rows
 
@@ -169,8 +169,9 @@ def show(folder: str | Path) -> str:
     config = study.user_attrs.get("config", {})
     params = sorted({k for r in rows for k in r} - {"trial", "state", "objective", "success",
                                                      "final_measure", "steps", "wall_s",
-                                                     "error"})
-    head = ["trial", "state", "objective", "success", "final", "steps", "wall s", *params]
+                                                     "error", "entry"})
+    head = ["trial", "state", "objective", "success", "final", "steps", "wall s", *params,
+            "entry"]
     lines = [f"tuning of {config.get('algo')} on {config.get('task')} ({config.get('reward')}, "
              f"{config.get('steps')} steps, engine {config.get('engine')}): {len(rows)} trials "
              f"of {study.user_attrs.get('trials')}", "",
@@ -183,7 +184,7 @@ def show(folder: str | Path) -> str:
 
     for r in rows:
         vals = [r["trial"], r["state"], r["objective"], r["success"], r["final_measure"],
-                r["steps"], r["wall_s"], *(r.get(p) for p in params)]
+                r["steps"], r["wall_s"], *(r.get(p) for p in params), r["entry"]]
         lines.append("| " + " | ".join(cell(v) for v in vals) + " |")
     best = best_entry(study)
     if best is not None:

@@ -62,6 +62,11 @@ class TuneConfig:
         startup_trials: trials sampled at random before TPE, and finished before the
             median pruner prunes.
         classifier, threshold: as ``visreward train`` (a visual reward's classifier).
+        packaged_first: a new tuning's first trial is the packaged entry (its values of
+            the space's keys; a key whose packaged value lies outside the space, or a
+            network size the entry leaves to the library, is sampled), the reference every
+            other trial is scored against on the same seed. Not part of the identity: it
+            only shapes a new study.
     """
 
     task: str
@@ -81,6 +86,7 @@ class TuneConfig:
     startup_trials: int = 5
     classifier: str | None = None
     threshold: float | None = None
+    packaged_first: bool = True
     _space: SearchSpace | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -124,7 +130,8 @@ class TuneConfig:
 
     def identity(self) -> dict[str, Any]:
         """What the stored trials depend on (all but the number of trials)."""
-        d = {k: v for k, v in asdict(self).items() if k not in ("trials", "_space")}
+        d = {k: v for k, v in asdict(self).items()
+             if k not in ("trials", "_space", "packaged_first")}
         d["params"] = list(self.params)
         d["space_dims"] = [asdict(dim) for dim in self.search_space.dims]
         return _plain(d)
@@ -285,6 +292,11 @@ def tune(cfg: TuneConfig, out: str | Path, *, backend: str = "local", workers: i
         if stored is None:
             study.set_user_attr("config", cfg.identity())
             study.set_user_attr("command", command or sys.argv)
+            if cfg.packaged_first and not study.get_trials(deepcopy=False):
+                first = cfg.search_space.packaged(cfg.task)
+                study.enqueue_trial(first, user_attrs={"packaged": True})
+                log(f"tune: trial 0 is the packaged entry ({', '.join(sorted(first))}"
+                    f"{'; the rest sampled' if len(first) < len(cfg.search_space.dims) else ''})")
         elif stored != cfg.identity():
             diff = sorted(k for k in set(stored) | set(cfg.identity())
                           if stored.get(k) != cfg.identity().get(k))

@@ -92,6 +92,13 @@ class Dimension:
     def first(self) -> Any:
         return self.choices[0][1] if self.kind == "categorical" else self.low
 
+    def encode(self, value: Any) -> Any:
+        """The trial parameter that gives ``value`` (None when the range does not hold it)."""
+        if self.kind == "categorical":
+            return next((name for name, v in self.choices if v == value), None)
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        return value if ok and self.low <= value <= self.high else None
+
 
 @dataclass(frozen=True)
 class SearchSpace:
@@ -166,6 +173,21 @@ class SearchSpace:
                 out[k] = v
             for a in by[k].also if k in by else ():
                 out[a] = v
+        return out
+
+    def packaged(self, task: str) -> dict[str, Any]:
+        """The trial parameters of the packaged entry of ``task``, for each dimension whose
+        range holds its value (``net_arch`` only where the entry names one)."""
+        params = hyperparams(self.algo, task)
+        out = {}
+        for d in self.dims:
+            value = (params.get("policy_kwargs") or {}).get("net_arch") if d.name == "net_arch" \
+                else params.get(d.name, 1 if d.name == "reward_scale" else None)
+            if value is None:
+                continue
+            code = d.encode(value)
+            if code is not None:
+                out[d.name] = code
         return out
 
     def overrides(self, task: str, values: dict[str, Any]) -> dict[str, Any]:
