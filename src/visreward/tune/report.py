@@ -75,6 +75,7 @@ def best_entry(study: Any) -> tuple[dict[str, Any], str] | None:
     states = [t.state.name for t in study.get_trials(deepcopy=False)]
     a = best.user_attrs
     cmd = " ".join(study.user_attrs.get("command") or [])
+    commit = (study.user_attrs.get("provenance") or {}).get("git_commit") or git_commit()
     comment = (
         f"Tuned by visreward tune: trial {best.number}, the best of {states.count('COMPLETE')} "
         f"complete and {states.count('PRUNED')} pruned trials\n"
@@ -85,7 +86,7 @@ def best_entry(study: Any) -> tuple[dict[str, Any], str] | None:
         f"mean final measure {a.get('final_measure', float('nan')):.4g}.\n"
         f"Validate on seeds the tuning did not use before adopting it.\n"
         f"Command: {cmd}\n"
-        f"visreward git {git_commit()}"
+        f"visreward git {commit}"
     )
     return {task: entry}, comment
 

@@ -34,6 +34,7 @@ from visreward.agents.spec import RunSpec
 from visreward.errors import ConfigError, SetupError
 from visreward.io import ensure_dir
 from visreward.locks import FolderLock
+from visreward.provenance import provenance
 from visreward.tasks import get_task
 from visreward.tune.space import SearchSpace
 
@@ -292,6 +293,7 @@ def tune(cfg: TuneConfig, out: str | Path, *, backend: str = "local", workers: i
         if stored is None:
             study.set_user_attr("config", cfg.identity())
             study.set_user_attr("command", command or sys.argv)
+            study.set_user_attr("provenance", provenance())
             if cfg.packaged_first and not study.get_trials(deepcopy=False):
                 first = cfg.search_space.packaged(cfg.task)
                 study.enqueue_trial(first, user_attrs={"packaged": True})
