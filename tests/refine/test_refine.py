@@ -69,11 +69,14 @@ def _health(run):
     return list(csv.DictReader((run / "health.csv").open()))
 
 
-@pytest.mark.parametrize("algo", ["td3", "sac"])
-def test_vice_run_relabels_its_buffer_and_saves_versions(tmp_path, demo_clf, algo):
+@pytest.mark.parametrize("algo, scale", [("td3", 1), ("sac", 5)])
+def test_vice_run_relabels_its_buffer_and_saves_versions(tmp_path, demo_clf, algo, scale):
     demos, clf = demo_clf
     run = tmp_path / "run"
-    res = train_run(spec(clf, "vice", algo=algo), run)
+    s = spec(clf, "vice", algo=algo)
+    if scale != 1:  # relabelled rewards are scaled as the env's are
+        s = RunSpec.from_dict({**s.to_dict(), "overrides": {**TINY[algo], "reward_scale": scale}})
+    res = train_run(s, run)
     assert res["refine"]["refine_rounds"] == 3 and res["refine"]["labels_used"] == 0
     versions = sorted(p.name for p in (run / "classifiers").iterdir())
     assert versions == [f"step-{s:09d}.pt" for s in (200, 400, 600)]
@@ -91,12 +94,12 @@ def test_vice_run_relabels_its_buffer_and_saves_versions(tmp_path, demo_clf, alg
     n = rb.pos
     assert store.shape[0] == n == 600
     ref = RefinableClassifier(final)
-    want = 2 * ref.heads_from_embedding(store.reshape(-1, *store.shape[2:])) - 1
+    want = scale * (2 * ref.heads_from_embedding(store.reshape(-1, *store.shape[2:])) - 1)
     got = rb.rewards[:n].reshape(-1)
-    np.testing.assert_allclose(got, want, atol=2e-2)
+    np.testing.assert_allclose(got, want, atol=2e-2 * scale)
     # ... and not the rewards the first classifier gave
     first = RefinableClassifier(SuccessClassifier.load(clf))
-    old = 2 * first.heads_from_embedding(store.reshape(-1, *store.shape[2:])) - 1
+    old = scale * (2 * first.heads_from_embedding(store.reshape(-1, *store.shape[2:])) - 1)
     assert np.abs(old - got).max() > 1e-2
     ev = evaluate_run(run, episodes=1, progress=False)
     assert 0 <= ev["success_rate"] <= 1

@@ -161,10 +161,6 @@ def train_run(
     if torch_threads:
         engine.set_threads(torch_threads)  # before the engine's first import (XLA's flags)
     check_hyperparams(spec.algo, params, spec.engine)
-    scale = params.get("reward_scale", 1)
-    if spec.refine != "off" and scale != 1:
-        raise ConfigError(f"reward_scale={scale!r}: a refining run recomputes its stored "
-                          f"rewards unscaled; use reward_scale 1 with refine {spec.refine!r}")
     vec_kind = params.get("vec_env", "dummy")
     if vec_kind not in ("dummy", "subproc"):
         raise ConfigError(f"vec_env must be 'dummy' or 'subproc', got {vec_kind!r}")
@@ -302,7 +298,8 @@ def _train_locked(
         refiner = Refiner(refining.clf, spec.refine, spec.refine_every, refining.demos,
                           get_reward(spec.reward), out, labeller=OracleLabeller(),
                           queries=spec.queries if spec.refine == "query" else 0,
-                          rounds_planned=rounds, seed=spec.seed, log=_warn)
+                          rounds_planned=rounds, seed=spec.seed, log=_warn,
+                          reward_scale=float(params.get("reward_scale", 1)))
 
     def load(ref: CheckpointRef) -> Any:
         m = cls.load(ref.model, env=venv, device="cpu")

@@ -95,13 +95,15 @@ class Refiner(BaseCallback):
         rounds_planned: how many rounds the run will have (spreads the budget).
         seed: seeds the rounds' sampling.
         log: prints a line per round.
+        reward_scale: the run's ``reward_scale`` (recomputed rewards are scaled as the
+            env's are).
     """
 
     def __init__(self, clf: RefinableClassifier, mode: str, every: int,
                  demos: DemoEmbeddings, reward: RewardSpec, out: Path, *,
                  labeller: Labeller | None = None, queries: int = 0,
                  rounds_planned: int = 1, seed: int = 0,
-                 log: Callable[[str], None] = print) -> None:
+                 log: Callable[[str], None] = print, reward_scale: float = 1.0) -> None:
         super().__init__()
         if mode not in ("vice", "query"):
             raise ValueError(f"Refiner mode must be 'vice' or 'query', got {mode!r}")
@@ -110,7 +112,7 @@ class Refiner(BaseCallback):
         self.clf, self.mode, self.every, self.demos = clf, mode, every, demos
         self.reward, self.out, self.labeller, self.queries = reward, out, labeller, queries
         self.per_round = max(1, math.ceil(queries / max(1, rounds_planned))) if queries else 0
-        self.seed, self.log = seed, log
+        self.seed, self.log, self.reward_scale = seed, log, float(reward_scale)
         self.shape = tuple(demos.pos.shape[1:] if len(demos.pos) else demos.neg.shape[1:])
         self.window = clf.settings.window
         self.store: _Growable | None = None  # replay-buffer aligned (off-policy)
@@ -197,7 +199,7 @@ class Refiner(BaseCallback):
 
     def _rewards(self, emb: np.ndarray) -> np.ndarray:
         p = self.clf.heads_from_embedding(emb)
-        return self.reward.reward(p, self.clf.threshold)
+        return self.reward.reward(p, self.clf.threshold) * self.reward_scale
 
     def _recent(self) -> np.ndarray:
         assert self.recent is not None
