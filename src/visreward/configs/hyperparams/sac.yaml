@@ -1,6 +1,7 @@
 # SAC hyperparameters keyed by visreward task, with a default.
 # Sources: rl-baselines3-zoo hyperparams/sac.yml (Pendulum-v1: learning_rate 1e-3;
 # MuJoCo envs: learning_starts 10000, defaults otherwise). Budgets are set by the run.
+# fetch-reach: tuned here (see its comment).
 default:
   policy: MlpPolicy
   learning_rate: 0.0003
@@ -19,5 +20,22 @@ reacher:
 pusher:
   learning_starts: 5000
 fetch-reach:
-  learning_starts: 1000
-  gamma: 0.95
+  # Tuned by `visreward tune` (trial 5 of 12 at 20k steps on SBX, seed 0; TPE, median
+  # pruner), then validated at 20k steps on seeds 1, 2, 3 it never used, 100 test episodes
+  # each: 99% / 69% / 78% success (mean 82%) against 63% / 41% / 38% (mean 47%) for the
+  # previous entry (learning_starts 1000, gamma 0.95, library defaults otherwise: lr 3e-4,
+  # batch 256, tau 0.005, [256, 256], one gradient step per step). It trains at about half
+  # the previous entry's steps/s (18-22 against 35-37, two workers busy on 2 cores): a
+  # [400, 300] network and two gradient steps every two steps. Rebuild:
+  #   visreward tune --task fetch-reach --algo sac --trials 12 --steps 20000
+  #     --eval-every 2000 --engine sbx --workers 2 --startup-trials 4 --no-packaged-first
+  #     --out tunes/fetch-sac
+  #   visreward tune --validate tunes/fetch-sac --seeds 1,2,3 --workers 2
+  learning_rate: 0.000322209573397608
+  batch_size: 512
+  gamma: 0.9
+  tau: 0.05
+  train_freq: 2
+  gradient_steps: 2
+  policy_kwargs: {net_arch: [400, 300]}
+  reward_scale: 10

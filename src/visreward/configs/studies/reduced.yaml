@@ -21,6 +21,9 @@
 # far short of the paper's 10M, so expect low MuJoCo success. 5 random-action and 10
 # noisy-expert episodes join the expert demos (see the README: classifiers trained on expert
 # demos alone are fooled or degenerate).
+# Since then SAC's Fetch entry is tuned (configs/hyperparams/sac.yaml: dense 82% mean success
+# at 20k steps on seeds 1-3, against 47% for the entry this study first ran with); its
+# Fetch SAC runs hash differently, so a resumed study trains them again rather than mixing.
 name: reduced
 tasks: [pendulum, reacher, pusher, fetch-reach]
 algorithms: [ddpg, td3, sac, ppo]

@@ -4,12 +4,16 @@
 # fixed classifier (off), with VICE (policy frames as negatives, no oracle) and with query
 # (up to 100 frames labelled by the oracle per run); dense is the oracle's reference.
 #
-# NOT YET RUN to completion. Its budgets are not yet the tuned oracle's (the Optuna tuning
-# issue has not run): Fetch 30k (SAC and TD3 reach Fetch in few steps: DDPG dense was at 72%
-# success after 20k here), Reacher 100k (TD3 dense at the packaged entry: 0% to 130k, 10% at
-# 140k; SAC 20% at 100k, measured here), so expect the oracle itself to fail Reacher at this
-# budget. Cost: 48 runs; at ~50 steps/s per worker (SBX, 2 workers) about 2 h for Fetch and
-# 6.5 h for Reacher, plus ~1 min of evaluation per run.
+# NOT YET RUN to completion. Budgets: Fetch 30k. SAC's Fetch entry is tuned (`visreward
+# tune`, see configs/hyperparams/sac.yaml): its dense reward reached 99% / 69% / 78% success
+# (mean 82%) at 20k steps on seeds 1-3, 100 test episodes each, against 47% for the previous
+# entry; 30k leaves room for the visual rewards and for TD3, whose entry is not tuned yet.
+# Reacher 100k is not the tuned oracle's budget (Reacher is not tuned: one trial at 200k
+# steps costs ~1.5 h here): TD3 dense at the packaged entry is at 0% to 130k, 10% at 140k;
+# SAC 20% at 100k, measured here, so expect the oracle itself to fail Reacher at this
+# budget. Cost: 48 runs; about 2.5 h for Fetch (the tuned SAC entry trains at ~20 steps/s
+# per worker with 2 workers busy, TD3 at ~50) and 6.5 h for Reacher, plus ~1 min of
+# evaluation per run.
 #
 # The Fetch classifier is trained on 10 expert and 10 random episodes, without noisy-expert
 # negatives: those end 1 to 3 cm from the goal, 2 to 6 px from its successes, and a T-CNN
