@@ -59,10 +59,35 @@ def _die_with_parent(parent: int) -> None:
     threading.Thread(target=watch, daemon=True, name="die-with-parent").start()
 
 
-def _init_worker(parent: int, started: Any) -> None:
+def pin_to_core(index: int, workers: int) -> set[int] | None:
+    """Pin this process, the ``index``-th of ``workers`` > 1, to its own share of the cores
+    it may run on (as many as :func:`threads_per_worker` gives it threads); the cores, or
+    None when left unpinned.
+
+    A worker's thread caps (PyTorch, OpenMP, XLA) do not hold JAX to its share: its
+    dispatch runs beside the Python thread, so an SBX worker capped at one XLA thread used
+    ~1.4 cores, and 2 such workers on 2 cores trained no faster than 1
+    (``benchmarks/study_workers.py``). Cores of their own end that oversubscription."""
+    if workers <= 1 or not hasattr(os, "sched_setaffinity"):
+        return None
+    cores = sorted(os.sched_getaffinity(0))
+    if workers > len(cores):
+        return None  # more workers than cores: the kernel shares them out
+    k = len(cores) // workers
+    mine = set(cores[(index % workers) * k:(index % workers + 1) * k])
+    os.sched_setaffinity(0, mine)
+    return mine
+
+
+def _init_worker(parent: int, started: Any, counter: Any = None, workers: int = 1) -> None:
     global _STARTED
     _die_with_parent(parent)
     _STARTED = started
+    if counter is not None:
+        with counter.get_lock():
+            index = counter.value
+            counter.value += 1
+        pin_to_core(index, workers)
 
 
 def _announce_and_run(
@@ -76,7 +101,9 @@ def _announce_and_run(
 
 class LocalBackend:
     """One run per process in a pool of ``workers`` (spawned: no GL state is inherited).
-    The workers end with the driver, even when it is killed with ``kill -9``."""
+    The workers end with the driver, even when it is killed with ``kill -9``. With 2 or
+    more workers and no more workers than cores, each worker is pinned to its own core
+    (:func:`pin_to_core`)."""
 
     def __init__(self, workers: int = 1) -> None:
         if workers < 1:
@@ -97,7 +124,7 @@ class LocalBackend:
             max_workers=self.workers,
             mp_context=ctx,
             initializer=_init_worker,
-            initargs=(os.getpid(), started),
+            initargs=(os.getpid(), started, ctx.Value("i", 0), self.workers),
         ) as pool:
             futures: dict[Future[dict[str, Any]], dict[str, Any]] = {
                 pool.submit(_announce_and_run, fn, i, it): it for i, it in enumerate(items)

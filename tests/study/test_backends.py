@@ -1,0 +1,33 @@
+"""The local backend's process pool: real spawned workers, each pinned to its own core."""
+
+import os
+
+import pytest
+
+from visreward.study.backends import LocalBackend
+
+
+def _cores(item):
+    import time
+
+    time.sleep(0.3)  # so that every worker of the pool takes an item
+    return {"pid": os.getpid(), "cores": sorted(os.sched_getaffinity(0))}
+
+
+def _run(workers, n):
+    out = []
+    LocalBackend(workers).run(_cores, [{} for _ in range(n)],
+                              lambda kind, item, p: out.append(p) if kind == "done" else None)
+    return out
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="needs 2 cores")
+def test_two_workers_get_a_core_each_and_one_worker_all():
+    mine = sorted(os.sched_getaffinity(0))
+    two = _run(2, 4)
+    by_pid = {r["pid"]: tuple(r["cores"]) for r in two}
+    assert len(by_pid) == 2
+    assert all(len(c) == 1 for c in by_pid.values())
+    assert len(set(by_pid.values())) == 2  # distinct cores
+    assert all(c[0] in mine for c in by_pid.values())
+    assert all(r["cores"] == mine for r in _run(1, 2))  # a single worker is left unpinned
