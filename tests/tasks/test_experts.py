@@ -38,9 +38,14 @@ def _episode(task: Task, env, seed: int, expert: bool) -> tuple[float, np.ndarra
     return start, np.asarray(measures, dtype=np.float64)
 
 
+BUILTIN = {"pendulum", "reacher", "pusher", "fetch-reach"}
+
+
 def test_every_builtin_task_has_an_expert():
-    assert set(TASKS.names()) == {"pendulum", "reacher", "pusher", "fetch-reach"}
-    assert all(get_task(n).expert is not None for n in TASKS.names())
+    # a subset: a plugin loaded earlier in the same pytest process (the README's
+    # mountain-car example) may have registered tasks of its own
+    assert set(TASKS.names()) >= BUILTIN
+    assert all(get_task(n).expert is not None for n in BUILTIN)
 
 
 @pytest.mark.parametrize("name", TASKS.names())
