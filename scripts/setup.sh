@@ -30,7 +30,7 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
   .venv/bin/python -m pip install -q --upgrade pip 2>&1 | grep -v '^WARNING: Location' || true
   # torch is pinned (2.13.0 CPU build); an unpinned torch would pull a multi-GB CUDA build.
   .venv/bin/python -m pip install -q -e ".[dev,ray,sbx]" 2>&1 | grep -v '^WARNING: Location' || true
-  .venv/bin/python -c "import visreward, torch, mujoco, gymnasium_robotics, sbx" \
+  .venv/bin/python -c "import visreward, torch, mujoco, gymnasium_robotics, sbx, optuna" \
     || { echo "setup: installation failed" >&2; exit 1; }
   touch "$stamp"
 fi
