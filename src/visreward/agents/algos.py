@@ -99,12 +99,10 @@ def check_hyperparams(algo: str, params: dict[str, Any], engine: str = DEFAULT_E
         )
     if noise is not None and not ALGORITHMS.get(algo).off_policy:
         raise ConfigError(f"action_noise is for off-policy algorithms, not {algo}")
-    std = params.get("action_noise_std", 0.1)
-    if not isinstance(std, (int, float)) or isinstance(std, bool) or not std > 0:
-        raise ConfigError(f"action_noise_std must be a number > 0, got {std!r}")
-    scale = params.get("reward_scale", 1)
-    if not isinstance(scale, (int, float)) or isinstance(scale, bool) or not scale > 0:
-        raise ConfigError(f"reward_scale must be a number > 0, got {scale!r}")
+    for key, default in (("action_noise_std", 0.1), ("reward_scale", 1)):
+        v = params.get(key, default)
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not v > 0:
+            raise ConfigError(f"{key} must be a number > 0, got {v!r}")
     if bad:
         hints = []
         for k in bad:

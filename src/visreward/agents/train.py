@@ -287,9 +287,10 @@ def _train_locked(
     )
 
     n = int(n_envs or params.get("n_envs", 1))
+    reward_scale = float(params.get("reward_scale", 1))
     # subproc: each env steps and renders in its own process (the classifier stays here)
     venv = make_vec_env(spec, n, classifier, subprocess=params.get("vec_env") == "subproc",
-                        reward_scale=float(params.get("reward_scale", 1)))
+                        reward_scale=reward_scale)
     cls = get_engine(spec.engine).algo_class(spec.algo)
 
     refiner = None
@@ -299,7 +300,7 @@ def _train_locked(
                           get_reward(spec.reward), out, labeller=OracleLabeller(),
                           queries=spec.queries if spec.refine == "query" else 0,
                           rounds_planned=rounds, seed=spec.seed, log=_warn,
-                          reward_scale=float(params.get("reward_scale", 1)))
+                          reward_scale=reward_scale)
 
     def load(ref: CheckpointRef) -> Any:
         m = cls.load(ref.model, env=venv, device="cpu")

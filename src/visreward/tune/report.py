@@ -57,15 +57,20 @@ def trial_rows(study: Any) -> list[dict[str, Any]]:
     return rows
 
 
+def best_trial(study: Any) -> Any:
+    """The complete trial of the highest objective (the earliest of equals), or None."""
+    optuna = _optuna()
+    done = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+    return max(done, key=lambda t: (t.value, -t.number)) if done else None
+
+
 def best_entry(study: Any) -> tuple[dict[str, Any], str] | None:
     """The best complete trial as ``({task: entry}, comment)``: the entry is what the
     task's block of ``configs/hyperparams/<algo>.yaml`` must hold (the keys differing from
     the file's ``default``) to give that trial's hyperparameters."""
-    optuna = _optuna()
-    done = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
-    if not done:
+    best = best_trial(study)
+    if best is None:
         return None
-    best = max(done, key=lambda t: (t.value, -t.number))
     config = study.user_attrs["config"]
     space = _space_of(config)
     task, algo = config["task"], config["algo"]

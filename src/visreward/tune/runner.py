@@ -21,6 +21,7 @@ outweighs any distance. Each curve point is reported to the pruner the same way 
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import sys
 import time
@@ -152,11 +153,9 @@ def pruner_threshold(name: str) -> float | None:
     if name in ("median", "none"):
         return None
     key, sep, value = name.partition("=")
-    if key == "threshold" and sep:
-        try:
+    with contextlib.suppress(ValueError):
+        if key == "threshold" and sep:
             return float(value)
-        except ValueError:
-            pass
     raise ConfigError(f"unknown pruner {name!r}; allowed: {', '.join(PRUNERS)}")
 
 
@@ -289,9 +288,9 @@ def tune(cfg: TuneConfig, out: str | Path, *, backend: str = "local", workers: i
     be = make_backend(backend, workers, address)
     with FolderLock(folder, "tuning folder"):
         study = _load_study(cfg, folder, cfg.seed, create=True)
-        stored = study.user_attrs.get("config")
+        stored, ident = study.user_attrs.get("config"), cfg.identity()
         if stored is None:
-            study.set_user_attr("config", cfg.identity())
+            study.set_user_attr("config", ident)
             study.set_user_attr("command", command or sys.argv)
             study.set_user_attr("provenance", provenance())
             if cfg.packaged_first and not study.get_trials(deepcopy=False):
@@ -299,9 +298,8 @@ def tune(cfg: TuneConfig, out: str | Path, *, backend: str = "local", workers: i
                 study.enqueue_trial(first, user_attrs={"packaged": True})
                 log(f"tune: trial 0 is the packaged entry ({', '.join(sorted(first))}"
                     f"{'; the rest sampled' if len(first) < len(cfg.search_space.dims) else ''})")
-        elif stored != cfg.identity():
-            diff = sorted(k for k in set(stored) | set(cfg.identity())
-                          if stored.get(k) != cfg.identity().get(k))
+        elif stored != ident:
+            diff = sorted(k for k in set(stored) | set(ident) if stored.get(k) != ident.get(k))
             raise ConfigError(f"tuning folder {str(folder)!r} holds another tuning (it differs "
                               f"in {', '.join(diff)}); resume it with the same options or "
                               f"choose another --out")

@@ -16,7 +16,7 @@ import numpy as np
 from visreward.agents.spec import RunSpec
 from visreward.errors import ConfigError
 from visreward.io import write_json_atomic, write_text_atomic
-from visreward.tune.report import load_best, open_study
+from visreward.tune.report import best_trial, load_best, open_study
 
 ARMS = ("packaged", "tuned")
 
@@ -35,9 +35,8 @@ def _validate_one(item: dict[str, Any]) -> dict[str, Any]:
     train = train_run(spec, run_dir, resume=True, torch_threads=threads,
                       command=item.get("command"))
     done = run_dir / "eval.json"
-    if done.exists() and json.loads(done.read_text()).get("episodes") == item["episodes"]:
-        ev = json.loads(done.read_text())
-    else:
+    ev = json.loads(done.read_text()) if done.exists() else {}
+    if ev.get("episodes") != item["episodes"]:
         ev = evaluate_run(run_dir, item["episodes"], progress=False)
     return {"arm": item["arm"], "seed": spec.seed, "success_rate": ev["success_rate"],
             "mean_episode_length": ev["mean_episode_length"], "wall_s": train["wall_s"],
@@ -58,8 +57,7 @@ def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
     best = load_best(folder)[cfg["task"]]
     # the best trial's resolved hyperparameters, whole: best.yaml holds what differs from the
     # file's default (a task block), which as overrides would keep the packaged task keys
-    done = [t for t in study.get_trials(deepcopy=False) if t.state.name == "COMPLETE"]
-    win = max(done, key=lambda t: (t.value, -t.number))
+    win = best_trial(study)  # not None: load_best found its best.yaml
     tuned = json.loads((folder / win.user_attrs["run_dir"] / "config.json").read_text())[
         "hyperparams"]
     used = int(cfg["seed"])
