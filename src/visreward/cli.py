@@ -441,7 +441,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument(
         "--reward",
         required=True,
-        help="dense, sparse, visual-dense, visual-sparse or visual-progress",
+        help="dense, sparse, visual-dense, visual-sparse, visual-progress or visual-logit",
     )
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--steps", type=int, required=True, help="environment steps (> 0)")

@@ -20,6 +20,7 @@ from visreward.rewards import (
     VisualReward,
     get_reward,
     head_outputs,
+    reward_order,
 )
 from visreward.tasks import get_task
 
@@ -72,6 +73,30 @@ def test_every_visual_reward_registers_a_transform():
                                                                     0.5), [-1.0, -0.75, 0.0])
     with pytest.raises(ValueError, match="not a visual reward"):
         get_reward("dense").reward(out, 0.5)
+
+
+def test_visual_logit_keeps_the_grading_that_saturates_2p_minus_1():
+    logit = get_reward("visual-logit")
+    far, near = np.array([1e-4], np.float32), np.array([1e-2], np.float32)
+    dense = get_reward("visual-dense")
+    # 2P - 1 differs by 0.02 between these; the log-odds by log(99) - log(9999) / 10 = 0.46
+    assert dense.reward(near, 0.5)[0] - dense.reward(far, 0.5)[0] < 0.02
+    assert logit.reward(near, 0.5)[0] - logit.reward(far, 0.5)[0] == pytest.approx(
+        (np.log(0.01 / 0.99) - np.log(1e-4 / (1 - 1e-4))) / 10, rel=1e-4)
+    p = np.array([0.0, 1e-3, 0.3, 0.5, 0.7, 1.0], np.float32)
+    r = logit.reward(p, 0.5)
+    assert r.dtype == np.float32 and r[0] == -1.0 and r[-1] == 1.0 and r[3] == 0.0
+    assert np.all(np.diff(r) > 0)
+    # the centre is the classifier's own threshold, so r >= 0 exactly where visual-sparse is 0
+    out = np.array([0.1, 0.5, 0.69, 0.7, 0.9], np.float32)
+    sparse = get_reward("visual-sparse")
+    np.testing.assert_array_equal(logit.reward(out, 0.7) >= 0, sparse.reward(out, 0.7) == 0)
+
+
+def test_tables_and_plots_list_the_builtin_rewards_first():
+    order = reward_order()
+    assert order[:4] == ("dense", "sparse", "visual-dense", "visual-sparse")
+    assert set(order) == set(REWARDS.names()) and len(order) == len(set(order))
 
 
 def test_a_new_reward_brings_its_own_transform():
@@ -154,7 +179,9 @@ def test_episode_returns_use_each_rewards_own_code():
     own = get_reward("visual-dense")
     got = episode_returns(infos, own, own_return=123.0, threshold=0.7)
     assert got == pytest.approx({"dense": -0.6, "sparse": -1.0, "visual-dense": 123.0,
-                                 "visual-sparse": -1.0, "visual-progress": -0.5})
+                                 "visual-sparse": -1.0, "visual-progress": -0.5,
+                                 "visual-logit": (np.log(0.6 / 0.4) + np.log(0.9 / 0.1)
+                                                  - 2 * np.log(0.7 / 0.3)) / 10})
     no_progress = [{k: v for k, v in i.items() if k != "progress"} for i in infos]
     assert "visual-progress" not in episode_returns(no_progress, own, 0.0, 0.7)
     oracle = episode_returns(infos, get_reward("dense"), -0.6, threshold=None)

@@ -8,8 +8,7 @@ import numpy as np
 import pandas as pd
 
 from visreward.io import atomic_path
-
-REWARD_ORDER = ("dense", "sparse", "visual-dense", "visual-sparse", "visual-progress")
+from visreward.rewards import reward_order
 
 
 def load_curves(root: Path, results: pd.DataFrame) -> pd.DataFrame:
@@ -41,7 +40,7 @@ def plot_curves(root: Path, out: Path, results: pd.DataFrame) -> Path | None:
     tasks = [t for t in dict.fromkeys(results.task) if t in set(df.task)]
     algos = [a for a in dict.fromkeys(results.algo) if a in set(df.algo)]
     colour = {a: f"C{i}" for i, a in enumerate(algos)}
-    rewards = [r for r in REWARD_ORDER if r in set(df.reward)]
+    rewards = [r for r in reward_order() if r in set(df.reward)]
     fig, axes = plt.subplots(
         len(tasks),
         len(rewards),

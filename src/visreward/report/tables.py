@@ -17,7 +17,7 @@ from visreward.report.paper import (
     PAPER_TABLE5_TEST_MS,
     PAPER_TASK_ORDER,
 )
-from visreward.rewards import get_reward
+from visreward.rewards import get_reward, reward_order
 
 RESULT_COLUMNS = (
     "slug",
@@ -135,7 +135,7 @@ def table4(df: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
     seeds, paper value in brackets), then the paper's Avg. and Std. rows over cells."""
     rewards = [
         r
-        for r in ("dense", "sparse", "visual-dense", "visual-sparse", "visual-progress")
+        for r in reward_order()
         if r in set(df.reward)
     ]
     head = ["Task", "Agent"] + [f"{r} {c}" for r in rewards for c in ("success", "length")]

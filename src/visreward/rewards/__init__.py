@@ -9,6 +9,7 @@ from visreward.rewards.base import (
     RewardTransform,
     get_reward,
     head_outputs,
+    reward_order,
     reward_specs,
 )
 from visreward.rewards.wrappers import TaskEnv, VecVisualReward, VisualReward
@@ -25,5 +26,6 @@ __all__ = [
     "VisualReward",
     "get_reward",
     "head_outputs",
+    "reward_order",
     "reward_specs",
 ]

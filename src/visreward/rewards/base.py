@@ -9,6 +9,11 @@ classifier's success threshold (stored in its checkpoint):
 * ``visual-sparse`` = 0 if P >= threshold else -1  (paper, Section III-B, threshold 0.5)
 * ``visual-progress`` = the T-CNN's progress head, clipped to [0, 1], minus 1: a shaped
   reward that is beyond the paper.
+* ``visual-logit`` = (logit P - logit threshold), clipped to [-L, L], over L (L =
+  :data:`LOGIT_CLIP`): VICE's reward (Fu et al. 2018 reward the policy with the classifier's
+  log-odds), bounded to [-1, 1] like 2P - 1 and >= 0 exactly where visual-sparse is 0.
+  Beyond the paper: where P saturates (1e-4 far from the goal, 1e-2 near it), 2P - 1 is -1
+  at both and teaches nothing; the log-odds keep the classifier's grading.
 
 A new reward registers a spec with its transform:
 
@@ -21,7 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -73,6 +78,22 @@ def _visual_dense(p: np.ndarray, threshold: float) -> np.ndarray:
 
 def _visual_sparse(p: np.ndarray, threshold: float) -> np.ndarray:
     return np.where(p >= threshold, 0.0, -1.0)
+
+
+LOGIT_CLIP = 10.0
+"""``visual-logit``'s bound L on the centred log-odds: P from about 4.5e-5 to 1 - 4.5e-5
+(at threshold 0.5) is graded, beyond that the reward is -1 or 1."""
+
+
+def _logit(p: np.ndarray | np.floating[Any] | float) -> np.ndarray:
+    q = np.clip(np.asarray(p, dtype=np.float64), 1e-30, 1.0 - 1e-16)
+    return np.asarray(np.log(q) - np.log1p(-q))
+
+
+def _visual_logit(p: np.ndarray, threshold: float) -> np.ndarray:
+    # the threshold at P's float32 precision, so the cut is visual-sparse's p >= threshold
+    z = _logit(p) - _logit(np.float32(threshold))
+    return np.clip(z, -LOGIT_CLIP, LOGIT_CLIP) / LOGIT_CLIP
 
 
 def _visual_progress(progress: np.ndarray, threshold: float) -> np.ndarray:
@@ -136,7 +157,7 @@ class RewardSpec:
 
 
 REWARDS: Registry[RewardSpec] = Registry("reward")
-for _spec in (
+_BUILTIN_SPECS = (
     RewardSpec("dense", False, description="oracle: -measure (Table 1)", info_key="oracle_dense"),
     RewardSpec(
         "sparse",
@@ -163,10 +184,26 @@ for _spec in (
         description="T-CNN progress head - 1 (beyond the paper)",
         transform=_visual_progress,
     ),
-):
+    RewardSpec(
+        "visual-logit",
+        True,
+        description="log-odds of P (VICE's reward), centred on the threshold, "
+        "clipped to [-10, 10], / 10 (beyond the paper)",
+        transform=_visual_logit,
+    ),
+)
+for _spec in _BUILTIN_SPECS:
     REWARDS.register(_spec.name, _spec)
+BUILTIN_REWARDS: tuple[str, ...] = tuple(s.name for s in _BUILTIN_SPECS)
 
 PAPER_REWARDS = ("dense", "sparse", "visual-dense", "visual-sparse")
+
+
+def reward_order() -> tuple[str, ...]:
+    """Every registered reward: the built-in ones in the order above (the paper's first),
+    then any a plugin registered, by name. Tables and plots list rewards in this order."""
+    extra = sorted(set(REWARDS.names()) - set(BUILTIN_REWARDS))
+    return BUILTIN_REWARDS + tuple(extra)
 
 
 def get_reward(name: str) -> RewardSpec:
