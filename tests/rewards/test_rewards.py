@@ -153,6 +153,30 @@ def test_vec_wrapper_reads_both_heads_in_one_forward():
     sparse.close()
 
 
+def test_monitored_episode_return_is_the_visual_return():
+    """SB3 logs ``ep_rew_mean`` from the Monitor's ``info["episode"]``: a visual run's must be
+    the visual reward's sum, not the envs' placeholder zeros."""
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    task = get_task("pendulum").with_threshold(0.15)
+    clf = FakeClassifier(0.2, None, 0.5)
+    venv = VecVisualReward(DummyVecEnv([lambda: Monitor(TaskEnv(task.make_env(), task,
+                                                                "visual-dense"))]),
+                           clf, "visual-dense")
+    venv.seed(0)
+    venv.reset()
+    episodes = []
+    for _ in range(2 * task.episode_steps):
+        _, _, dones, infos = venv.step(np.zeros((1, 1), dtype=np.float32))
+        episodes += [infos[0]["episode"] for d in dones if d]
+    venv.close()
+    assert len(episodes) == 2
+    for ep in episodes:  # two whole episodes at 2 * 0.2 - 1 per step
+        assert ep["r"] == pytest.approx(-0.6 * task.episode_steps, rel=1e-5)
+        assert ep["l"] == task.episode_steps
+
+
 def test_progress_reward_refuses_a_classifier_without_progress_head():
     with pytest.raises(ValueError, match="progress head"):
         _step("visual-progress", FakeClassifier(0.5, None, 0.5))

@@ -103,6 +103,10 @@ class VecVisualReward(VecEnvWrapper):
     into ``info``). Each ``info`` keeps the oracle fields and gains ``success_prob`` (and
     ``progress`` where the classifier has a progress head); with ``keep_frames`` it keeps
     its frame too (a ``query`` refinement picks frames for its labeller from them).
+
+    The ``Monitor`` inside each env sums the envs' placeholder rewards (0.0); at an episode's
+    end its ``info["episode"]["r"]`` is replaced by the episode's visual return, so SB3's
+    ``rollout/ep_rew_mean`` shows the reward the agent is trained on.
     """
 
     def __init__(
@@ -118,8 +122,10 @@ class VecVisualReward(VecEnvWrapper):
         self.spec_reward = get_reward(reward) if isinstance(reward, str) else reward
         if not self.spec_reward.visual:
             raise ValueError(f"reward {self.spec_reward.name!r} is not visual")
+        self._returns = np.zeros(self.num_envs, dtype=np.float64)
 
     def reset(self) -> Any:
+        self._returns[:] = 0.0
         return self.venv.reset()
 
     def step_wait(self) -> VecEnvStepReturn:
@@ -137,4 +143,9 @@ class VecVisualReward(VecEnvWrapper):
             key = HEAD_INFO_KEYS[head]
             for info, v in zip(infos, out, strict=True):
                 info[key] = float(v)
+        self._returns += rewards
+        for i in np.flatnonzero(dones):
+            if "episode" in infos[i]:
+                infos[i]["episode"] = {**infos[i]["episode"], "r": float(self._returns[i])}
+            self._returns[i] = 0.0
         return obs, rewards, dones, infos
