@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from visreward.cli import main
-from visreward.demos.collect import collect, record_episode
+from visreward.demos.collect import WANDER_HOLD, collect, record_episode
 from visreward.demos.dataset import load_dataset, save_dataset
 from visreward.errors import ConfigError, DatasetError
 from visreward.tasks import get_task
@@ -84,11 +84,35 @@ def test_roundtrip_and_validation(tmp_path, pendulum_ds):
         load_dataset(tmp_path / "missing.h5")
 
 
+def test_wander_episodes_hold_each_random_action_and_round_trip(tmp_path):
+    ds = collect(get_task("pendulum"), 1, seed=7, random_episodes=1, wander_episodes=2,
+                 progress=False)
+    assert [e.kind for e in ds.episodes] == ["expert", "random", "wander", "wander"]
+    assert [e.seed for e in ds.episodes] == [7, 8, 9, 10]
+    assert ds.config["wander_episodes"] == 2 and ds.config["wander_hold"] == WANDER_HOLD
+    for e in ds.episodes[2:]:
+        blocks = e.actions.reshape(-1, WANDER_HOLD, *e.actions.shape[1:])
+        assert (blocks == blocks[:, :1]).all()  # held within each block of WANDER_HOLD steps
+        assert len({tuple(b[0]) for b in blocks}) > 1  # and drawn afresh between blocks
+    # labelled by the simulator like every negative, saved and read back, reproducible
+    assert ds.episodes[2].success.tolist() == (ds.episodes[2].measures < 0.15).tolist()
+    save_dataset(ds, tmp_path / "w.h5")
+    back = load_dataset(tmp_path / "w.h5")
+    assert [e.kind for e in back.episodes] == [e.kind for e in ds.episodes]
+    again = collect(get_task("pendulum"), 1, seed=7, random_episodes=1, wander_episodes=2,
+                    progress=False)
+    np.testing.assert_array_equal(again.episodes[3].frames, ds.episodes[3].frames)
+    assert "wander_episodes" not in collect(get_task("pendulum"), 1, seed=7,
+                                            progress=False).config
+
+
 def test_bad_counts():
     with pytest.raises(ConfigError, match="episodes must be an integer >= 1, got 0"):
         collect(get_task("pendulum"), 0)
     with pytest.raises(ConfigError, match="random_episodes"):
         collect(get_task("pendulum"), 1, random_episodes=-1)
+    with pytest.raises(ConfigError, match="wander_episodes must be an integer >= 0, got -2"):
+        collect(get_task("pendulum"), 1, wander_episodes=-2)
 
 
 def test_cli_collect_and_show(tmp_path, capsys):

@@ -205,3 +205,19 @@ def test_a_moved_study_keeps_its_finished_visual_runs(tmp_path):
         assert Store(new).run_state(replace(spec, steps=20), 5)[0] == "stale"
     Store.stamp(new / "classifiers" / "pendulum-tcnn.pt", "retrained")
     assert Store(new).run_state(visual_run(new), 5)[0] == "stale"
+
+
+def test_demos_wander_joins_the_demo_digest_only_when_used():
+    """A study without wander negatives keeps its demo digests (so its demos, classifiers
+    and runs are not redone); with them the training demos' digest changes."""
+    from visreward.study.runner import _demo_digests
+
+    ok = {"name": "x", "tasks": ["pendulum"], "algorithms": ["sac"], "rewards": ["dense"],
+          "seeds": [0], "steps": {"pendulum": 10}, "demos_random": 2}
+    before = dict(_demo_digests(parse_config(ok), "pendulum"))
+    assert before["train"] == "pendulum:train:10:0:random2:noisy0"
+    after = dict(_demo_digests(parse_config({**ok, "demos_wander": 3}), "pendulum"))
+    assert after["train"] == "pendulum:train:10:0:random2:noisy0:wander3"
+    assert after["test"] == before["test"]
+    with pytest.raises(ConfigError, match="demos_wander must be an integer >= 0, got -1"):
+        parse_config({**ok, "demos_wander": -1})

@@ -25,6 +25,10 @@ TEST_SEED = 1_000_000
 """Base seed of the test demonstrations: disjoint from the training seeds."""
 NOISY_EXPERT_NOISE = 0.5
 """Action-noise scale (fraction of the action range) of the noisy-expert negatives."""
+WANDER_HOLD = 10
+"""Steps each random action of a ``wander`` episode is held: a held action carries the robot
+to its workspace's edges (fresh random actions each step only jitter it about its start),
+where a learning policy's first exploits were found (beyond the paper)."""
 
 
 def _flat_obs(env: gym.Env, obs: Any) -> np.ndarray:
@@ -40,8 +44,9 @@ def record_episode(
 ) -> Episode:
     """Run one seeded episode of ``task`` in ``env`` and record it.
 
-    ``kind`` selects the policy: "expert", "noisy-expert" or "random"; ``policy`` (env, obs)
-    -> action overrides it (e.g. a trained agent).
+    ``kind`` selects the policy: "expert", "noisy-expert", "random" or "wander" (random
+    actions each held :data:`WANDER_HOLD` steps); ``policy`` (env, obs) -> action overrides
+    it (e.g. a trained agent).
     """
     obs, _ = env.reset(seed=seed)
     env.action_space.seed(seed)
@@ -50,6 +55,15 @@ def record_episode(
 
         def act(_e: gym.Env, _o: Any) -> np.ndarray:
             return np.asarray(env.action_space.sample())
+    elif act is None and kind == "wander":
+        held: list[np.ndarray] = []
+
+        def act(_e: gym.Env, _o: Any) -> np.ndarray:
+            if len(held) % WANDER_HOLD == 0:
+                held.append(np.asarray(env.action_space.sample()))
+            else:
+                held.append(held[-1])
+            return held[-1]
     elif act is None:
         if task.expert is None:
             raise ConfigError(f"task {task.name!r} has no scripted expert; bring your own demos")
@@ -96,14 +110,16 @@ def collect(
     *,
     random_episodes: int = 0,
     noisy_episodes: int = 0,
+    wander_episodes: int = 0,
     progress: bool = True,
 ) -> DemoDataset:
     """Record ``episodes`` expert episodes (seeds ``seed``, ``seed + 1``, ...), then the
-    optional negatives (random, noisy-expert), each marked with its kind."""
+    optional negatives (noisy-expert, random, wander), each marked with its kind."""
     for name, n, low in (
         ("episodes", episodes, 1),
         ("random_episodes", random_episodes, 0),
         ("noisy_episodes", noisy_episodes, 0),
+        ("wander_episodes", wander_episodes, 0),
     ):
         if not isinstance(n, int) or n < low:
             raise ConfigError(f"{name} must be an integer >= {low}, got {n!r}")
@@ -111,6 +127,8 @@ def collect(
         [("expert", seed + i) for i in range(episodes)]
         + [("noisy-expert", seed + episodes + i) for i in range(noisy_episodes)]
         + [("random", seed + episodes + noisy_episodes + i) for i in range(random_episodes)]
+        + [("wander", seed + episodes + noisy_episodes + random_episodes + i)
+           for i in range(wander_episodes)]
     )
     env = task.make_env(render=True)
     recorded = []
@@ -133,5 +151,7 @@ def collect(
             "random_episodes": random_episodes,
             "noisy_episodes": noisy_episodes,
             "noisy_noise": NOISY_EXPERT_NOISE,
+            **({"wander_episodes": wander_episodes, "wander_hold": WANDER_HOLD}
+               if wander_episodes else {}),
         },
     )

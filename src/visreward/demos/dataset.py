@@ -7,7 +7,7 @@ Layout of a file (``FORMAT_NAME``, version 1 or 2, see below)::
                            labelled (bool; absent in older files: True)
     /data                  attrs: total (frames), num_episodes
     /data/demo_0           attrs: seed (-1: none), kind ("expert" | "random" |
-                                  "noisy-expert" | "recorded"), success (episode-level),
+                                  "noisy-expert" | "wander" | "recorded"), success (episode-level),
                                   length (episode length), name (optional, e.g. a video's
                                   file name; absent: "demo_<i>")
         frames     (T, H, W, 3) uint8   RGB after each step (the state the step produced)
@@ -21,13 +21,13 @@ Layout of a file (``FORMAT_NAME``, version 1 or 2, see below)::
         dense      (T,) float32         oracle dense reward                 [oracle]
         sparse     (T,) float32         oracle sparse reward                [oracle]
 
-Versions: a simulator episode (kinds "expert", "random", "noisy-expert") holds every array.
-A ``recorded`` episode (``visreward demos import``: a real robot's videos or frames) has no
-simulator, so its ``[oracle]`` arrays are absent (``None`` on :class:`Episode`); such a
-dataset's ``task`` says ``"source": "recorded"`` and ``"camera": null``. Version 2 allows
-absent arrays and the ``recorded`` kind; a file that needs neither is written as version 1
-(which it also is), so older visreward installs keep reading simulator datasets. Both
-versions are read.
+Versions: a simulator episode (kinds "expert", "random", "noisy-expert", "wander") holds
+every array. A ``recorded`` episode (``visreward demos import``: a real robot's videos or
+frames) has no simulator, so its ``[oracle]`` arrays are absent (``None`` on
+:class:`Episode`); such a dataset's ``task`` says ``"source": "recorded"`` and ``"camera":
+null``. Version 2 allows absent arrays and the ``recorded`` kind; a file that needs neither
+is written as version 1 (which it also is), so older visreward installs keep reading
+simulator datasets. Both versions are read.
 
 HDF5 was chosen over Minari because Minari stores observations per its space spec and has no
 place for per-frame labels and progress beside image frames; HDF5 is readable by h5py,
@@ -52,7 +52,7 @@ FORMAT_NAME = "visreward-demos"
 FORMAT_VERSION = 2
 """The newest version; :data:`READ_VERSIONS` are read."""
 READ_VERSIONS = (1, 2)
-SIMULATOR_KINDS = ("expert", "random", "noisy-expert")
+SIMULATOR_KINDS = ("expert", "random", "noisy-expert", "wander")
 RECORDED = "recorded"
 """The kind of an episode recorded outside a simulator (and a dataset ``task``'s source)."""
 EPISODE_KINDS = (*SIMULATOR_KINDS, RECORDED)

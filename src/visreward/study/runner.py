@@ -75,19 +75,22 @@ def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
     return specs
 
 
-def _demo_plan(cfg: StudyConfig, task: str) -> list[tuple[str, int, int, int, int, str]]:
+def _demo_plan(cfg: StudyConfig, task: str) -> list[tuple[str, int, int, int, int, int, str]]:
     """``(split, experts, seed, random, noisy, digest)`` of the task's two demo sets."""
     from visreward.demos.collect import TEST_SEED, TRAIN_SEED
     from visreward.tasks import get_task
 
     rev = get_task(task).revision_tag
     out = []
-    for split, n, seed, rnd, noisy in (
-        ("train", cfg.demos_train, TRAIN_SEED, cfg.demos_random, cfg.demos_noisy),
-        ("test", cfg.demos_test, TEST_SEED, 0, 0),
+    for split, n, seed, rnd, noisy, wander in (
+        ("train", cfg.demos_train, TRAIN_SEED, cfg.demos_random, cfg.demos_noisy,
+         cfg.demos_wander),
+        ("test", cfg.demos_test, TEST_SEED, 0, 0, 0),
     ):
-        out.append((split, n, seed, rnd, noisy,
-                    f"{task}:{split}:{n}:{seed}:random{rnd}:noisy{noisy}{rev}"))
+        # wander only where used, so the digests of studies without it stay as they were
+        w = f":wander{wander}" if wander else ""
+        out.append((split, n, seed, rnd, noisy, wander,
+                    f"{task}:{split}:{n}:{seed}:random{rnd}:noisy{noisy}{w}{rev}"))
     return out
 
 
@@ -121,17 +124,19 @@ def stage_demos(cfg: StudyConfig, store: Store) -> None:
     from visreward.tasks import get_task
 
     for task in cfg.tasks:
-        for split, n, seed, rnd, noisy, digest in _demo_plan(cfg, task):
+        for split, n, seed, rnd, noisy, wander, digest in _demo_plan(cfg, task):
             path = store.demos(task, split)
             if store.matches(path, digest):
                 _log(f"demos {task}/{split}: up to date, skipped")
                 continue
             path.parent.mkdir(parents=True, exist_ok=True)
-            ds = collect(get_task(task), n, seed, random_episodes=rnd, noisy_episodes=noisy)
+            ds = collect(get_task(task), n, seed, random_episodes=rnd, noisy_episodes=noisy,
+                         wander_episodes=wander)
             save_dataset(ds, path)
             store.stamp(path, digest)
             _log(
-                f"demos {task}/{split}: {n} expert + {rnd} random + {noisy} noisy-expert "
+                f"demos {task}/{split}: {n} expert + {rnd} random + {noisy} noisy-expert + "
+                f"{wander} wander "
                 f"episodes -> {path}"
             )
 
