@@ -7,8 +7,9 @@ exploits them. Refinement, beyond the paper, updates the classifier during RL:
 * ``vice`` (Fu et al. 2018, VICE; Singh et al. 2019, VICE-RAQ): every ``refine_every``
   environment steps, a few updates on balanced batches whose positives are the
   demonstrations' success frames and whose negatives are frames the policy visited
-  recently (half of them; the other half the demonstrations' failure frames), with mixup
-  and label smoothing. No simulator oracle is used.
+  recently (half of them; the other half the demonstrations' failure frames). Mixup and
+  label smoothing are available (:class:`RefineSettings`) and off, by measurement. No
+  simulator oracle is used.
 * ``query``: every ``refine_every`` steps, the visited frames with the highest P (the best
   frame of each episode) go to a :class:`Labeller`, up to ``queries`` labels per run; the
   labelled frames join the demonstrations and the classifier is fine-tuned on both.

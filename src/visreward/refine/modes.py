@@ -30,13 +30,20 @@ class RefineSettings:
         mixup: Beta(alpha, alpha) mixup of embeddings and labels within a batch (0: none).
         label_smoothing: labels become ``y (1 - e) + e / 2``.
         window: the most recent visited steps that ``vice`` draws its negatives from.
+
+    Mixup and label smoothing are off by default, chosen by measurement
+    (``benchmarks/refine_regularisers.py``, see the README): on Fetch both compress the
+    success logit, so that refining *raised* P on the policy's own frames, its negatives
+    (0.026 to 0.123 over 4 rounds with both) and cut the reward's grading toward the goal
+    (visual-logit's approach gain 0.549 to 0.134); without them P on those frames fell to
+    0.006 and the gain held (0.554).
     """
 
     updates: int = 50
     batch_size: int = 128
     lr: float = 3e-4
-    mixup: float = 1.0
-    label_smoothing: float = 0.1
+    mixup: float = 0.0
+    label_smoothing: float = 0.0
     window: int = 20_000
 
     def __post_init__(self) -> None:

@@ -108,6 +108,10 @@ class Store:
             parts.append(rev)
         if resolved:
             parts.append({"hyperparams": hyperparams(spec.algo, spec.task, spec.overrides)})
+        if getattr(spec, "refine", "off") != "off":  # how the classifier is refined
+            from visreward.refine import RefineSettings
+
+            parts.append({"refine_settings": RefineSettings().to_dict()})
         key = json.dumps(parts, sort_keys=True, default=str)
         return hashlib.sha256(key.encode()).hexdigest()[:16]
 
