@@ -40,10 +40,10 @@ from visreward.rewards import get_reward
 from visreward.tasks import get_task
 
 VARIANTS = {
-    "smooth 0.1 + mixup 1 (default)": {},
-    "mixup 1 only": {"label_smoothing": 0.0},
-    "smooth 0.1 only": {"mixup": 0.0},
-    "neither": {"label_smoothing": 0.0, "mixup": 0.0},
+    "smooth 0.1 + mixup 1 (the old default)": {"label_smoothing": 0.1, "mixup": 1.0},
+    "mixup 1 only": {"mixup": 1.0},
+    "smooth 0.1 only": {"label_smoothing": 0.1},
+    "neither (the default)": {},
 }
 
 

@@ -1,0 +1,63 @@
+"""The reward and refinement benchmarks run as the README shows them (tiny inputs: Pendulum
+demos, a tiny T-CNN, a TD3 policy of 300 steps), and print their tables."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from visreward.agents import RunSpec
+from visreward.agents.train import train_run
+from visreward.classifiers import ArchConfig, train_classifier
+from visreward.demos.collect import collect
+from visreward.demos.dataset import save_dataset
+from visreward.tasks import get_task
+
+from ..agents.test_agents import TINY
+
+ROOT = Path(__file__).resolve().parents[2]
+TINY_ARCH = ArchConfig(kind="tcnn", widths=(4, 8), pathway_widths=(8,), head_width=8)
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("bench")
+    train = collect(get_task("pendulum"), 2, seed=0, random_episodes=1, progress=False)
+    test = collect(get_task("pendulum"), 1, seed=1000, progress=False)
+    save_dataset(train, folder / "train.h5")
+    save_dataset(test, folder / "test.h5")
+    clf, _ = train_classifier(train, TINY_ARCH, seed=0, epochs=1, progress_bar=False)
+    clf.save(folder / "clf.pt")
+    run = folder / "run"
+    train_run(RunSpec(task="pendulum", algo="td3", reward="dense", seed=0, steps=300,
+                      overrides=TINY["td3"], eval_every=1000, eval_episodes=1,
+                      checkpoint_every=1000), run)
+    return folder
+
+
+def _bench(script, *args):
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / script), *map(str, args)],
+                         capture_output=True, text=True, env=env, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return out.stdout
+
+
+def test_reward_grading_prints_each_visual_reward_per_distance_band(inputs):
+    out = _bench("reward_grading.py", "--task", "pendulum", "--classifier",
+                 inputs / "clf.pt", "--episodes", 2)
+    assert "| measure / threshold | frames | P | visual-dense | visual-logit | visual-sparse |" \
+        in out
+    assert "Spearman(P, -measure)" in out
+
+
+def test_refine_regularisers_prints_every_variant(inputs):
+    out = _bench("refine_regularisers.py", "--task", "pendulum", "--classifier",
+                 inputs / "clf.pt", "--train-demos", inputs / "train.h5", "--test-demos",
+                 inputs / "test.h5", "--policy", inputs / "run" / "model.zip", "--algo", "td3",
+                 "--engine", "sb3", "--episodes", 1, "--rounds", 1)
+    for row in ("as trained (no refinement)", "smooth 0.1 + mixup 1", "mixup 1 only",
+                "smooth 0.1 only", "neither"):
+        assert f"| {row}" in out, row
