@@ -194,7 +194,8 @@ def _id(i: int, args: list[str]) -> str:
 
 @pytest.fixture(scope="module")
 def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The README's commands run from a checkout's root: ``examples/`` is there, and so is
+    """The README's commands run from a checkout's root: ``examples/`` and
+    ``benchmarks/spaces/`` are there, and so is
     what a user of "Your own robot" brings (recordings, a test set's labels, and the labels
     file the labelling page saves, which a person makes by hand)."""
     import json
@@ -204,6 +205,8 @@ def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
     root = tmp_path_factory.mktemp("readme")
     shutil.copytree(README.parent / "examples", root / "examples")
+    # search spaces the README's tune commands name (benchmarks/spaces/*.yaml)
+    shutil.copytree(README.parent / "benchmarks" / "spaces", root / "benchmarks" / "spaces")
     firsts = {"grasp_01": 6, "grasp_02": 4, "grasp_03": None}
     for folder in ("recordings", "test-recordings"):
         (root / folder).mkdir()

@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import optuna
 import pytest
@@ -143,6 +144,12 @@ def test_search_space_file_checked(tmp_path):
         SearchSpace.load("sca")
     for algo in ("ddpg", "td3", "sac", "ppo"):  # the packaged spaces are all valid
         assert SearchSpace.load(algo).dims
+    # the space that tuned the packaged Reacher SAC entry (its comment's rebuild command)
+    root = Path(__file__).resolve().parents[2]
+    reacher = SearchSpace.load("sac", root / "benchmarks" / "spaces" / "reacher-sac.yaml")
+    reacher.check("sbx")
+    assert {d.name for d in reacher.dims} == {"learning_rate", "batch_size", "gamma", "tau",
+                                              "learning_starts", "reward_scale"}
 
 
 def test_space_applies_net_arch_and_also():

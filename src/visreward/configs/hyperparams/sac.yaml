@@ -1,7 +1,7 @@
 # SAC hyperparameters keyed by visreward task, with a default.
 # Sources: rl-baselines3-zoo hyperparams/sac.yml (Pendulum-v1: learning_rate 1e-3;
 # MuJoCo envs: learning_starts 10000, defaults otherwise). Budgets are set by the run.
-# fetch-reach: tuned here (see its comment).
+# reacher, fetch-reach: tuned here (see their comments).
 default:
   policy: MlpPolicy
   learning_rate: 0.0003
@@ -16,7 +16,21 @@ pendulum:
   learning_rate: 0.001
   learning_starts: 1000
 reacher:
-  learning_starts: 5000
+  # Tuned by `visreward tune` (trial 5 of 7 at 50k steps on SBX, seed 0: TPE, median
+  # pruner, a narrowed space that keeps the per-step cost: [256, 256], one gradient step
+  # per step), then validated at 50k steps on seeds 1, 2, 3 it never used, 100 test
+  # episodes each: 92% / 97% / 92% success (mean 94%) against 6% / 6% / 8% for the
+  # previous entry (learning_starts 5000, library defaults otherwise: lr 3e-4, gamma 0.99).
+  # Same speed as before. fANOVA puts 0.98 of the objective's variance on the learning
+  # rate. Rebuild:
+  #   visreward tune --task reacher --algo sac --trials 6 --steps 50000 --eval-every 10000
+  #     --last-points 2 --engine sbx --startup-trials 3 --no-packaged-first
+  #     --space benchmarks/spaces/reacher-sac.yaml --out tunes/reacher-sac
+  #   visreward tune --validate tunes/reacher-sac --seeds 1,2,3
+  learning_rate: 0.002585598784771463
+  learning_starts: 1000
+  gamma: 0.9
+  reward_scale: 20
 pusher:
   learning_starts: 5000
 fetch-reach:

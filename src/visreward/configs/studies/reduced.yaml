@@ -24,6 +24,10 @@
 # Since then SAC's Fetch entry is tuned (configs/hyperparams/sac.yaml: dense 82% mean success
 # at 20k steps on seeds 1-3, against 47% for the entry this study first ran with); its
 # Fetch SAC runs hash differently, so a resumed study trains them again rather than mixing.
+# So is SAC's Reacher entry (dense 92% / 97% / 92% at 50k steps on seeds 1-3, against 6% /
+# 6% / 8% for the entry this study ran with; its curves are at 100% of 10 episodes from 40k,
+# this study's Reacher budget), and its Reacher SAC runs hash differently too. TD3, DDPG
+# and PPO entries, and every Pusher entry, are not tuned: their budgets here are unchanged.
 name: reduced
 tasks: [pendulum, reacher, pusher, fetch-reach]
 algorithms: [ddpg, td3, sac, ppo]

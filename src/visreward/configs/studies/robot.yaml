@@ -4,16 +4,18 @@
 # fixed classifier (off), with VICE (policy frames as negatives, no oracle) and with query
 # (up to 100 frames labelled by the oracle per run); dense is the oracle's reference.
 #
-# NOT YET RUN to completion. Budgets: Fetch 30k. SAC's Fetch entry is tuned (`visreward
-# tune`, see configs/hyperparams/sac.yaml): its dense reward reached 99% / 69% / 78% success
-# (mean 82%) at 20k steps on seeds 1-3, 100 test episodes each, against 47% for the previous
-# entry; 30k leaves room for the visual rewards and for TD3, whose entry is not tuned yet.
-# Reacher 100k is not the tuned oracle's budget (Reacher is not tuned: one trial at 200k
-# steps costs ~1.5 h here): TD3 dense at the packaged entry is at 0% to 130k, 10% at 140k;
-# SAC 20% at 100k, measured here, so expect the oracle itself to fail Reacher at this
-# budget. Cost: 48 runs; about 2.5 h for Fetch (the tuned SAC entry trains at ~20 steps/s
-# per worker with 2 workers busy, TD3 at ~50) and 6.5 h for Reacher, plus ~1 min of
-# evaluation per run.
+# NOT YET RUN to completion. Budgets: Fetch 30k, Reacher 50k. SAC's entries for both are
+# tuned (`visreward tune`, see configs/hyperparams/sac.yaml), and their dense reward, over
+# seeds 1-3 the tunings never used and 100 test episodes each, reaches: Fetch 99% / 69% /
+# 78% (mean 82%) at 20k steps, against 47% for the previous entry; Reacher 92% / 97% / 92%
+# (mean 94%) at 50k, against 6% / 6% / 8% for the previous entry (its learning curves
+# at 40k: 100% of 10 episodes on each seed). 30k on Fetch leaves room for the visual rewards.
+# TD3's entries are not tuned: at the packaged one TD3 dense on Reacher was at 0% to 130k
+# and 10% at 140k, so expect TD3's oracle to fail Reacher at 50k. Cost: 48 runs; about
+# 2.5 h for Fetch (the tuned SAC entry trains at ~20 steps/s per worker with 2 workers
+# busy, TD3 at ~50) and about 3.5 h for Reacher (SAC ~45 steps/s per worker with 2 busy,
+# visual runs slower), plus ~1 min of evaluation per run. Reacher was 100k before its
+# entry was tuned.
 #
 # The Fetch classifier is trained on 10 expert and 10 random episodes, without noisy-expert
 # negatives: those end 1 to 3 cm from the goal, 2 to 6 px from its successes, and a T-CNN
@@ -26,7 +28,7 @@ refine: ["off", vice, query]
 refine_every: 2500
 queries: 100
 seeds: [0, 1, 2]
-steps: {fetch-reach: 30000, reacher: 100000}
+steps: {fetch-reach: 30000, reacher: 50000}
 eval_episodes: 100
 curve_every: 5000
 curve_episodes: 10
