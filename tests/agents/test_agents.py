@@ -126,7 +126,9 @@ def test_unknown_hyperparameter_is_named_before_any_file(tmp_path):
 def test_hyperparams_layering():
     hp = hyperparams("sac", "pendulum", {"batch_size": 8})
     assert hp["learning_rate"] == 0.001 and hp["batch_size"] == 8
-    assert hyperparams("sac", "reacher")["learning_rate"] == 0.0003
+    reacher = hyperparams("sac", "reacher")  # the task's (tuned) keys over the default's
+    assert reacher["learning_rate"] == pytest.approx(2.5856e-3, rel=1e-4)
+    assert reacher["reward_scale"] == 20 and reacher["batch_size"] == 256
 
 
 def test_cli_train_errors(tmp_path, capsys):

@@ -44,7 +44,7 @@ def test_visual_train_and_evaluate(tmp_path, clf_path, algo, reward):
     ev = evaluate_run(tmp_path / "run", episodes=1, progress=False)
     # the tiny T-CNN has a progress head, so the progress reward is scored too
     assert set(ev["mean_return"]) == {"dense", "sparse", "visual-dense", "visual-sparse",
-                                      "visual-progress"}
+                                      "visual-progress", "visual-logit"}
     assert ev["test_ms_per_step"] > 0
 
 
