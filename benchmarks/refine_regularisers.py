@@ -22,17 +22,17 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from scipy.stats import spearmanr
 
 sys.path.insert(0, str(Path(__file__).parent))
-from reward_grading import approach_frames
+from reward_grading import approach_frames, rollout_frames
 
 from visreward.agents.spec import load_model
 from visreward.classifiers import SuccessClassifier
-from visreward.demos.collect import record_episode
 from visreward.demos.dataset import load_dataset
 from visreward.refine.classifier import RefinableClassifier
 from visreward.refine.modes import RefineSettings
@@ -49,17 +49,14 @@ VARIANTS = {
 
 def policy_frames(task_name: str, model_path: str, algo: str, engine: str, episodes: int
                   ) -> tuple[np.ndarray, np.ndarray]:
-    task = get_task(task_name)
+    """Frames and oracle measures of ``episodes`` rollouts of a run's policy (sampled
+    actions, as it explores)."""
     model = load_model(algo, Path(model_path), engine=engine)
-    env = task.make_env(render=True)
-    frames, dist = [], []
-    for i in range(episodes):
-        ep = record_episode(task, env, 777 + i, policy=lambda e, o: model.predict(
-            gym.spaces.flatten(e.observation_space, o), deterministic=False)[0])
-        frames.append(ep.frames)
-        dist.append(ep.measures)
-    env.close()
-    return np.concatenate(frames), np.concatenate(dist)
+
+    def act(e: gym.Env, o: Any) -> np.ndarray:
+        return model.predict(gym.spaces.flatten(e.observation_space, o), deterministic=False)[0]
+
+    return rollout_frames(get_task(task_name), range(777, 777 + episodes), lambda _s: act)
 
 
 def main() -> None:

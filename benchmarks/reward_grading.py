@@ -17,43 +17,61 @@ from __future__ import annotations
 
 import argparse
 import itertools
+from collections.abc import Callable, Iterable
+from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from scipy.stats import spearmanr
 
 from visreward.classifiers import SuccessClassifier
 from visreward.demos.collect import record_episode
 from visreward.rewards import get_reward, reward_specs
-from visreward.tasks import get_task
+from visreward.tasks import Task, get_task
+
+
+def rollout_frames(task: Task, seeds: Iterable[int],
+                   policy_of: Callable[[int], Callable[[gym.Env, Any], np.ndarray]]
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """(N, H, W, 3) uint8 frames and (N,) oracle measures of one episode per seed, each run
+    by ``policy_of(seed)`` (called before its episode)."""
+    env = task.make_env(render=True)
+    frames, measures = [], []
+    try:
+        for s in seeds:
+            ep = record_episode(task, env, s, policy=policy_of(s))
+            frames.append(ep.frames)
+            measures.append(ep.measures)
+    finally:
+        env.close()
+    return np.concatenate(frames), np.concatenate(measures)
 
 
 def approach_frames(task_name: str, episodes: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """(N, H, W, 3) uint8 frames and (N,) oracle measures of slow, noisy expert approaches."""
     task = get_task(task_name)
-    env = task.make_env(render=True)
+    if task.expert is None:
+        raise SystemExit(f"task {task_name!r} has no scripted expert")
+    make_expert = task.expert
     rng = np.random.default_rng(seed)
-    frames, measures = [], []
-    for i in range(episodes):
-        expert = task.expert() if task.expert else None
-        if expert is None:
-            raise SystemExit(f"task {task_name!r} has no scripted expert")
-        scale, noise, ep_seed = rng.uniform(0.0, 0.4), rng.uniform(0.0, 0.5), seed + i
+
+    def policy_of(ep_seed: int) -> Callable[[gym.Env, Any], np.ndarray]:
+        expert = make_expert()
+        scale, noise = rng.uniform(0.0, 0.4), rng.uniform(0.0, 0.5)
         started = False
 
-        def act(e, o, expert=expert, scale=scale, noise=noise, ep_seed=ep_seed):
+        def act(e: gym.Env, o: Any) -> np.ndarray:
             nonlocal started
-            if not started:
+            if not started:  # after record_episode's reset
                 expert.reset(e.unwrapped, np.random.default_rng(ep_seed))
                 started = True
             a = scale * expert.act(e.unwrapped, o) + noise * rng.standard_normal(
                 e.action_space.shape)
             return np.clip(a, e.action_space.low, e.action_space.high)
 
-        ep = record_episode(task, env, ep_seed, policy=act)
-        frames.append(ep.frames)
-        measures.append(ep.measures)
-    env.close()
-    return np.concatenate(frames), np.concatenate(measures)
+        return act
+
+    return rollout_frames(task, range(seed, seed + episodes), policy_of)
 
 
 def main() -> None:
@@ -66,7 +84,7 @@ def main() -> None:
     clf = SuccessClassifier.load(args.classifier)
     thr = get_task(args.task).threshold
     frames, dist = approach_frames(args.task, args.episodes, args.seed)
-    prob = np.concatenate([clf.predict(frames[i:i + 256]) for i in range(0, len(frames), 256)])
+    prob = clf.predict(frames)
     rewards = [s.name for s in reward_specs() if s.visual and s.head == "success"]
     values = {r: get_reward(r).reward(prob, clf.threshold) for r in rewards}
     print(f"{args.task}: {len(prob)} frames of {args.episodes} approaches, threshold {thr} "

@@ -221,3 +221,27 @@ def test_demos_wander_joins_the_demo_digest_only_when_used():
     assert after["test"] == before["test"]
     with pytest.raises(ConfigError, match="demos_wander must be an integer >= 0, got -1"):
         parse_config({**ok, "demos_wander": -1})
+
+
+def test_a_refining_runs_digest_covers_the_refine_settings(tmp_path, monkeypatch):
+    """Runs refined under other settings (e.g. the old mixup + label smoothing default) are
+    not taken for today's; a run that does not refine is untouched by them."""
+    from dataclasses import dataclass, replace
+
+    import visreward.refine
+    from visreward.agents import RunSpec
+    from visreward.study.store import Store
+
+    store = Store(tmp_path)
+    dense = RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, steps=10)
+    vice = replace(dense, reward="visual-dense", classifier="c.pt", refine="vice")
+    before = store.run_digest(vice, 5), store.run_digest(dense, 5)
+
+    @dataclass(frozen=True)
+    class OldDefaults(visreward.refine.RefineSettings):
+        mixup: float = 1.0
+        label_smoothing: float = 0.1
+
+    monkeypatch.setattr(visreward.refine, "RefineSettings", OldDefaults)
+    assert store.run_digest(vice, 5) != before[0]
+    assert store.run_digest(dense, 5) == before[1]

@@ -133,11 +133,7 @@ def _ms(values: pd.Series, pct: bool = False) -> str:
 def table4(df: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
     """Success rate and mean episode length per task x algorithm x reward (mean ± std over
     seeds, paper value in brackets), then the paper's Avg. and Std. rows over cells."""
-    rewards = [
-        r
-        for r in reward_order()
-        if r in set(df.reward)
-    ]
+    rewards = [r for r in reward_order() if r in set(df.reward)]
     head = ["Task", "Agent"] + [f"{r} {c}" for r in rewards for c in ("success", "length")]
     rows = []
     cell_means: dict[str, list[tuple[float, float]]] = {r: [] for r in rewards}

@@ -76,7 +76,8 @@ def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
 
 
 def _demo_plan(cfg: StudyConfig, task: str) -> list[tuple[str, int, int, int, int, int, str]]:
-    """``(split, experts, seed, random, noisy, digest)`` of the task's two demo sets."""
+    """``(split, experts, seed, random, noisy, wander, digest)`` of the task's two demo
+    sets."""
     from visreward.demos.collect import TEST_SEED, TRAIN_SEED
     from visreward.tasks import get_task
 
@@ -136,8 +137,7 @@ def stage_demos(cfg: StudyConfig, store: Store) -> None:
             store.stamp(path, digest)
             _log(
                 f"demos {task}/{split}: {n} expert + {rnd} random + {noisy} noisy-expert + "
-                f"{wander} wander "
-                f"episodes -> {path}"
+                f"{wander} wander episodes -> {path}"
             )
 
 

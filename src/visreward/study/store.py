@@ -108,7 +108,7 @@ class Store:
             parts.append(rev)
         if resolved:
             parts.append({"hyperparams": hyperparams(spec.algo, spec.task, spec.overrides)})
-        if getattr(spec, "refine", "off") != "off":  # how the classifier is refined
+        if spec.refine != "off":  # how the classifier is refined
             from visreward.refine import RefineSettings
 
             parts.append({"refine_settings": RefineSettings().to_dict()})
