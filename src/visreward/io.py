@@ -106,6 +106,37 @@ def atomic_dir(path: str | Path) -> Iterator[Path]:
     fsync_path(path.parent)
 
 
+def remove_leftovers(folder: str | Path, skip: tuple[str, ...] = ()) -> list[Path]:
+    """Remove the temporary files and folders that a killed writer left anywhere under
+    ``folder`` (names ``.<target>.<random>.tmp...``, as :func:`atomic_path` and
+    :func:`atomic_dir` make them); return what was removed. Call it only while holding the
+    folder's lock: another writer's temporaries in flight look the same. Subfolders of
+    ``folder`` named in ``skip`` are left alone (e.g. ones with locks of their own).
+
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "a.json").write_text("{}")
+    >>> _ = (d / ".a.json.k3j2.tmp.json").write_text("{")  # a killed write of a.json
+    >>> (d / "ckpt" / ".step-1.x9.tmp").mkdir(parents=True)  # a killed checkpoint
+    >>> [p.name for p in remove_leftovers(d)]
+    ['.a.json.k3j2.tmp.json', '.step-1.x9.tmp']
+    >>> sorted(p.name for p in d.rglob("*"))
+    ['a.json', 'ckpt']
+    """
+    removed, folder = [], Path(folder)
+    for p in sorted(folder.rglob(f".*{TMP_MARK}*"), key=lambda q: len(q.parts)):
+        if p.relative_to(folder).parts[0] in skip and len(p.relative_to(folder).parts) > 1:
+            continue
+        if not p.name.startswith(".") or not (p.exists() or p.is_symlink()):
+            continue  # inside a folder removed already
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            p.unlink(missing_ok=True)
+        removed.append(p)
+    return removed
+
+
 def write_bytes_atomic(path: str | Path, data: bytes) -> None:
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)

@@ -63,7 +63,12 @@ def test_fetch_dict_observations_are_flattened(tmp_path):
 def test_resume_continues_from_checkpoint(tmp_path):
     out = tmp_path / "run"
     train_run(tiny_spec("sac", steps=200), out)
+    # what a kill -9 during the next checkpoint and a results write would leave
+    (out / "checkpoints" / ".step-000000300.ab12.tmp").mkdir()
+    (out / "checkpoints" / ".step-000000300.ab12.tmp" / "model.zip").write_bytes(b"PK")
+    (out / ".curve.csv.cd34.tmp.csv").write_text("step,")
     res = train_run(tiny_spec("sac", steps=400), out, resume=True)
+    assert not [p for p in out.rglob("*") if ".tmp" in p.name]
     assert res["resumed_from"] == 200 and res["steps"] == 400
     steps = [int(r["step"]) for r in csv.DictReader((out / "curve.csv").open())]
     assert steps == [100, 200, 300, 400]

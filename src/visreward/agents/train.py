@@ -48,7 +48,7 @@ from visreward.agents.spec import (
     make_vec_env,
 )
 from visreward.errors import ConfigError
-from visreward.io import atomic_path, ensure_dir, write_json_atomic
+from visreward.io import atomic_path, ensure_dir, remove_leftovers, write_json_atomic
 from visreward.locks import FolderLock
 from visreward.provenance import provenance
 from visreward.refine import OracleLabeller, RefinableClassifier
@@ -271,6 +271,9 @@ def _train_locked(
     if finished is not None:
         return finished
     ckpt = out / "checkpoints"
+    if resume:  # what a kill mid-write left (the folder is locked: no writer is in flight)
+        for p in remove_leftovers(out):
+            _warn(f"removed {p}, left half-written by an interrupted run")
     record: dict[str, Any] = {}
     if refining is not None:
         record["refine"] = {"demos": refining.demos_path, "demos_sha256": refining.demos_sha256,

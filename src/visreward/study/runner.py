@@ -16,7 +16,7 @@ from typing import Any
 
 from visreward.agents.spec import RunSpec
 from visreward.errors import VisrewardError
-from visreward.io import ensure_dir, write_json_atomic
+from visreward.io import ensure_dir, remove_leftovers, write_json_atomic
 from visreward.locks import FolderLock
 from visreward.plugins import for_workers
 from visreward.provenance import provenance
@@ -307,6 +307,10 @@ def run_study(
 
 
 def _run_locked(cfg: StudyConfig, store: Store, be: Any, backend: str, workers: int) -> Path:
+    # what a killed driver left half-written; each run folder has a lock of its own, and its
+    # unit clears it (a Ray worker of the dead driver may still be writing there)
+    for p in remove_leftovers(store.root, skip=("runs",)):
+        _log(f"removed {p}, left half-written by an interrupted study run")
     write_json_atomic(
         store.root / "study.json",
         {
