@@ -185,6 +185,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         refine_every=args.refine_every,
         queries=args.queries,
         demos=args.demos,
+        refine_options=parse_overrides(args.refine_opt),
     )
     result = train_run(
         spec,
@@ -466,6 +467,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--demos", default=None,
                    help="the classifier's training demonstrations (--refine; default: the "
                    "path recorded in the classifier)")
+    t.add_argument("--refine-opt", action="append", default=[], metavar="KEY=VALUE",
+                   help="a refinement setting (repeatable): updates, batch_size, lr, mixup, "
+                   "label_smoothing, window (see the README)")
     t.add_argument("--threads", "--torch-threads", dest="torch_threads", type=_positive_int,
                    default=1, help="PyTorch / XLA threads (1 is fastest for small networks)")
     t.add_argument("--quiet", action="store_true")

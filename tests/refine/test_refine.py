@@ -156,11 +156,41 @@ def test_bad_refinement_input_is_refused_before_any_work(tmp_path, demo_clf):
     with pytest.raises(ConfigError, match="refine_every must be a positive integer"):
         RunSpec(task="pendulum", algo="td3", reward="visual-dense", seed=0, steps=10,
                 classifier=clf, refine="vice", refine_every=0)
+    with pytest.raises(ConfigError, match=r"unknown refine option 'update' \(did you mean "
+                       r"'updates'\?\); the options are updates, batch_size"):
+        spec(clf, "vice", refine_options={"update": 3})
+    with pytest.raises(ConfigError, match=r"refine option window must be an integer, got 2\.5"):
+        spec(clf, "vice", refine_options={"window": 2.5})
+    with pytest.raises(ConfigError, match="updates >= 1"):
+        spec(clf, "vice", refine_options={"updates": 0})
+    with pytest.raises(ConfigError, match="are for a refining run"):
+        spec(clf, "off", refine_options={"updates": 3})
     out = tmp_path / "run"
     rc = main(["train", "--task", "pendulum", "--algo", "td3", "--reward", "visual-dense",
                "--classifier", clf, "--refine", "vice", "--demos", str(tmp_path / "none.h5"),
                "--steps", "100", "--out", str(out), "--quiet"])
     assert rc == 2 and not out.exists()
+    rc = main(["train", "--task", "pendulum", "--algo", "td3", "--reward", "visual-dense",
+               "--classifier", clf, "--refine", "vice", "--refine-opt", "windo=5",
+               "--steps", "100", "--out", str(out), "--quiet"])
+    assert rc == 2 and not out.exists()
+
+
+def test_refine_options_reach_the_refiner_and_its_record(tmp_path, demo_clf):
+    _, clf = demo_clf
+    run = tmp_path / "run"
+    rc = main(["train", "--task", "pendulum", "--algo", "td3", "--reward", "visual-dense",
+               "--classifier", clf, "--refine", "vice", "--refine-every", "200",
+               "--refine-opt", "updates=3", "--refine-opt", "window=150", "--steps", "400",
+               "--eval-every", "200", "--eval-episodes", "1", "--checkpoint-every", "200",
+               "--out", str(run), "--quiet", "learning_starts=50", "batch_size=32",
+               "policy_kwargs={net_arch: [16]}"])
+    assert rc == 0
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["spec"]["refine_options"] == {"updates": 3, "window": 150}
+    assert cfg["refine"]["settings"]["updates"] == 3 and cfg["refine"]["settings"]["window"] == 150
+    with np.load(run / "checkpoints" / "step-000000400" / STATE_FILE) as z:
+        assert len(z["recent"]) == 150  # the negatives' window holds the last 150 steps
 
 
 def test_refine_is_a_grid_axis_of_success_head_visual_runs(tmp_path):
@@ -180,6 +210,11 @@ def test_refine_is_a_grid_axis_of_success_head_visual_runs(tmp_path):
     assert [s.refine_every for s in specs] == [2500, 2500, 5, 2500]
     with pytest.raises(ConfigError, match="Did you mean 'query'"):
         parse_config({**cfg.to_dict(), "refine": ["querry"]})
+    opts = run_specs(parse_config({**cfg.to_dict(), "refine_options": {"updates": 7}}),
+                     Store(tmp_path))
+    assert [s.refine_options for s in opts] == [{}, {}, {"updates": 7}, {}]
+    with pytest.raises(ConfigError, match="unknown refine option 'mix'"):
+        parse_config({**cfg.to_dict(), "refine_options": {"mix": 1}})
 
 
 def test_a_study_with_refinement_reports_the_modes_side_by_side(tmp_path):

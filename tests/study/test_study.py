@@ -124,7 +124,7 @@ def test_added_runspec_fields_keep_stored_digests(tmp_path):
     spec = RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, steps=10)
     # listed here, not read from RunSpec, so that a field added without joining
     # ADDED_FIELDS (and so changing every stored digest) fails this test
-    added = ("tag", "engine", "refine", "refine_every", "queries", "demos")
+    added = ("tag", "engine", "refine", "refine_every", "queries", "demos", "refine_options")
     assert added == RunSpec.ADDED_FIELDS
     before = {k: v for k, v in spec.to_dict().items() if k not in added}
     key = json.dumps([before, 5, ""], sort_keys=True, default=str)
@@ -236,6 +236,7 @@ def test_a_refining_runs_digest_covers_the_refine_settings(tmp_path, monkeypatch
     dense = RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, steps=10)
     vice = replace(dense, reward="visual-dense", classifier="c.pt", refine="vice")
     before = store.run_digest(vice, 5), store.run_digest(dense, 5)
+    assert store.run_digest(replace(vice, refine_options={"updates": 200}), 5) != before[0]
 
     @dataclass(frozen=True)
     class OldDefaults(visreward.refine.RefineSettings):

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +15,7 @@ from visreward.agents.algos import ALGORITHMS
 from visreward.agents.engines import DEFAULT_ENGINE, get_engine
 from visreward.errors import ConfigError, VisrewardError
 from visreward.io import write_json_atomic  # noqa: F401  (re-exported for old imports)
-from visreward.refine.modes import check_refine_mode
+from visreward.refine.modes import RefineSettings, check_refine_mode
 from visreward.rewards import TaskEnv, VecVisualReward, get_reward
 from visreward.rewards.base import FrameClassifier
 from visreward.tasks import get_task
@@ -49,6 +49,8 @@ class RunSpec:
         queries: the most labels a ``query`` run asks for.
         demos: the demonstrations a refining run takes its positives from (``None``: the
             training data recorded in the classifier checkpoint).
+        refine_options: a refining run's :class:`~visreward.refine.RefineSettings` that
+            differ from the defaults (``{"updates": 200, "window": 5000}``).
     """
 
     task: str
@@ -68,6 +70,7 @@ class RunSpec:
     refine_every: int = 2500
     queries: int = 100
     demos: str | None = None
+    refine_options: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         get_task(self.task)
@@ -110,6 +113,10 @@ class RunSpec:
             raise ConfigError(f"refine_every must be a positive integer, got {self.refine_every!r}")
         if not isinstance(self.queries, int) or isinstance(self.queries, bool) or self.queries < 0:
             raise ConfigError(f"queries must be an integer >= 0, got {self.queries!r}")
+        if self.refine_options and self.refine == "off":
+            raise ConfigError(f"refine options {self.refine_options!r} are for a refining run "
+                              f"(refine vice or query); refine is 'off'")
+        RefineSettings.from_options(self.refine_options)
         if self.demos is not None and self.refine == "off":
             raise ConfigError("demos are for a refining run (refine vice or query); "
                               "refine is 'off'")
@@ -124,7 +131,8 @@ class RunSpec:
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
-    ADDED_FIELDS = ("tag", "engine", "refine", "refine_every", "queries", "demos")
+    ADDED_FIELDS = ("tag", "engine", "refine", "refine_every", "queries", "demos",
+                    "refine_options")
     """Fields added after the first release: :meth:`identity` leaves them out at their
     default, so that adding one does not make every stored run look stale."""
 
@@ -132,7 +140,8 @@ class RunSpec:
         """What a run's result depends on (hashed by the study store): :meth:`to_dict` less
         later-added fields that still hold their default."""
         d = self.to_dict()
-        defaults = {f.name: f.default for f in fields(self)}
+        defaults = {f.name: f.default_factory() if f.default is MISSING
+                    and f.default_factory is not MISSING else f.default for f in fields(self)}
         for name in self.ADDED_FIELDS:
             if d.get(name) == defaults[name]:
                 d.pop(name)

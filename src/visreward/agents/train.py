@@ -51,7 +51,7 @@ from visreward.errors import ConfigError
 from visreward.io import atomic_path, ensure_dir, remove_leftovers, write_json_atomic
 from visreward.locks import FolderLock
 from visreward.provenance import provenance
-from visreward.refine import OracleLabeller, RefinableClassifier
+from visreward.refine import OracleLabeller, RefinableClassifier, RefineSettings
 from visreward.refine.callback import REFINE_FIELDS, DemoEmbeddings, Refiner
 from visreward.rewards import get_reward
 from visreward.rewards.base import FrameClassifier
@@ -224,7 +224,8 @@ def prepare_refinement(spec: RunSpec, classifier: FrameClassifier,
     if classifier.metadata.get("data_sha256") and sha != classifier.metadata["data_sha256"]:
         _warn(f"the demonstrations {str(path)!r} are not the ones {spec.classifier!r} was "
               f"trained on (their fingerprints differ)")
-    clf = RefinableClassifier(classifier).warm_up()
+    settings = RefineSettings.from_options(spec.refine_options)
+    clf = RefinableClassifier(classifier, settings).warm_up()
     return Refining(clf, DemoEmbeddings.of(clf, fs.frames, fs.success), str(path), sha)
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 from visreward.errors import ConfigError, UnknownNameError
@@ -56,3 +56,31 @@ class RefineSettings:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+    @classmethod
+    def from_options(cls, options: Any) -> RefineSettings:
+        """The defaults with ``options`` (a mapping of some of the fields) applied; an
+        unknown key or a bad value gets one :class:`ConfigError` naming what is allowed.
+
+        >>> RefineSettings.from_options({"updates": 200}).updates
+        200
+        """
+        import difflib
+
+        if not isinstance(options, dict):
+            raise ConfigError(f"refine options must be a mapping, got {options!r}")
+        known = [f.name for f in fields(cls)]
+        for key in options:
+            if key not in known:
+                close = difflib.get_close_matches(str(key), known, n=1)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
+                raise ConfigError(f"unknown refine option {key!r}{hint}; the options are "
+                                  f"{', '.join(known)}")
+        types = {"updates": int, "batch_size": int, "window": int}
+        for key, value in options.items():
+            want = types.get(key, float)
+            ok = isinstance(value, int) if want is int else isinstance(value, (int, float))
+            if isinstance(value, bool) or not ok:
+                kind = "an integer" if want is int else "a number"
+                raise ConfigError(f"refine option {key} must be {kind}, got {value!r}")
+        return cls(**options)

@@ -57,6 +57,8 @@ class StudyConfig:
             ``[off, vice, query]`` to train each such run once per mode.
         refine_every: environment steps between refinement rounds.
         queries: the label budget of each ``query`` run.
+        refine_options: refinement settings of every refining run that differ from the
+            defaults (:class:`visreward.refine.RefineSettings`), e.g. ``{updates: 200}``.
     """
 
     name: str
@@ -87,6 +89,7 @@ class StudyConfig:
     refine: tuple[str, ...] = ("off",)
     refine_every: int = 2500
     queries: int = 100
+    refine_options: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         """Validate every field; one :class:`ConfigError` names every bad value."""
@@ -236,6 +239,12 @@ def _check(c: StudyConfig) -> list[str]:
         errors.append(f"refine_every must be a positive integer, got {c.refine_every!r}")
     if not _is_int(c.queries) or c.queries < 0:
         errors.append(f"queries must be an integer >= 0, got {c.queries!r}")
+    from visreward.refine import RefineSettings
+
+    try:
+        RefineSettings.from_options(c.refine_options)
+    except ConfigError as exc:
+        errors.append(str(exc))
     res = c.resources
     if not isinstance(res, dict) or set(res) - {"num_cpus", "num_gpus"}:
         errors.append(f"resources takes num_cpus and num_gpus, got {res!r}")

@@ -41,7 +41,8 @@ def _refine_fields(cfg: StudyConfig, mode: str) -> dict[str, Any]:
     the defaults, so that a change of ``refine_every`` or ``queries`` leaves them done."""
     if mode == "off":
         return {}
-    return {"refine": mode, "refine_every": cfg.refine_every, "queries": cfg.queries}
+    return {"refine": mode, "refine_every": cfg.refine_every, "queries": cfg.queries,
+            "refine_options": dict(cfg.refine_options)}
 
 
 def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:

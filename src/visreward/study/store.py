@@ -111,7 +111,8 @@ class Store:
         if spec.refine != "off":  # how the classifier is refined
             from visreward.refine import RefineSettings
 
-            parts.append({"refine_settings": RefineSettings().to_dict()})
+            settings = RefineSettings.from_options(spec.refine_options)
+            parts.append({"refine_settings": settings.to_dict()})
         key = json.dumps(parts, sort_keys=True, default=str)
         return hashlib.sha256(key.encode()).hexdigest()[:16]
 
