@@ -243,3 +243,45 @@ def test_fetch_xray_draws_the_target_through_the_arm():
     red = frame[..., 0].astype(int) - frame[..., 2].astype(int) > 60
     assert red.sum() >= 0.8 * xray_pixels(env)
     env.close()
+
+
+def test_a_stacked_camera_draws_each_view_into_its_strip():
+    """Fetch's two-view camera: each strip of the frame is what that view alone renders
+    (same pose and aspect), top to bottom; the goal is segmented in both strips."""
+    import dataclasses
+
+    from visreward.tasks.builtin import FETCH_TWO_VIEWS
+    from visreward.tasks.camera import CameraSpec
+    from visreward.tasks.rendering import marker_pixels, render_segmentation
+
+    base = get_task("fetch-reach")
+    stacked = dataclasses.replace(base, camera=FETCH_TWO_VIEWS)
+    env = stacked.make_env()
+    env.reset(seed=3)
+    frame = render_rgb(env)
+    assert frame.shape == (160, 160, 3)
+    for k, view in enumerate(FETCH_TWO_VIEWS.views):
+        alone = dataclasses.replace(base, camera=view, render_fit=None)
+        e = alone.make_env()
+        e.reset(seed=3)
+        strip = render_rgb(e)
+        assert strip.shape == (80, 160, 3)
+        diff = np.abs(frame[80 * k: 80 * (k + 1)].astype(int) - strip)
+        # equal but for a few edge pixels the GL rasteriser rounds a level apart in a
+        # viewport drawn at an offset; a strip drawn in the wrong place differs everywhere
+        assert (diff != 0).mean() < 1e-3 and diff.max() <= 8, ((diff != 0).mean(), diff.max())
+        e.close()
+    seg = render_segmentation(env)
+    assert seg.shape[:2] == (160, 160)
+    assert marker_pixels(env, stacked.goal_markers)[0] > 0
+    env.close()
+    # records: a single view's dict is as before; a stacked one round-trips
+    assert "views" not in base.camera.to_dict()
+    assert CameraSpec.from_dict(FETCH_TWO_VIEWS.to_dict()) == FETCH_TWO_VIEWS
+    with pytest.raises(ValueError, match="heights adding up to 160"):
+        CameraSpec(1.0, 0.0, 0.0, (0.0, 0.0, 0.0), height=160,
+                   views=(FETCH_TWO_VIEWS.views[0],))
+    from visreward.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="x-ray markers are drawn for one view"):
+        dataclasses.replace(stacked, xray=True)

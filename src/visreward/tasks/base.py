@@ -111,6 +111,9 @@ class Task:
             )
         if not self.threshold > 0:
             raise ConfigError(f"task {self.name!r}: threshold must be > 0, got {self.threshold}")
+        if self.xray and self.camera is not None and self.camera.views:
+            raise ConfigError(f"task {self.name!r}: x-ray markers are drawn for one view; "
+                              f"its camera stacks {len(self.camera.views)}")
         if self.episode_steps < SUCCESS_WINDOW:
             raise ValueError(
                 f"task {self.name!r}: episode_steps must be >= {SUCCESS_WINDOW}, "
@@ -144,6 +147,10 @@ class Task:
         env = HoldTerminalState(env, self.episode_steps)
         if render:
             set_render_fit(env, self.name, self.image_shape[:2], self.render_fit)
+        if render and self.camera is not None and self.camera.views:
+            from visreward.tasks.rendering import enable_views
+
+            enable_views(env, self.camera.views)
         if render and self.xray and self.goal_markers:
             from visreward.tasks.rendering import enable_xray
 

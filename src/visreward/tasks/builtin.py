@@ -121,6 +121,14 @@ PUSHER_CAMERA = CameraSpec(
 FETCH_CAMERA = CameraSpec(
     distance=1.0, azimuth=90.0, elevation=-25.0, lookat=(1.3, 0.75, 0.55), name="fetch-side"
 )
+# Two views of the goal region, side (x, z) over front (y, z), each a 160x80 strip: a single
+# view cannot tell the gripper *on* the goal from the gripper in front of or behind it, and
+# a policy rewarded through the side view parks it 14 to 19 cm off in depth (README).
+FETCH_TWO_VIEWS = CameraSpec.stacked(
+    "fetch-side+front",
+    CameraSpec(0.5, 90.0, -15.0, (1.3, 0.75, 0.58), "fetch-side-strip", height=IMAGE_SIZE // 2),
+    CameraSpec(0.5, 0.0, -15.0, (1.3, 0.75, 0.58), "fetch-front-strip", height=IMAGE_SIZE // 2),
+)
 
 BUILTIN_TASKS: tuple[Task, ...] = (
     Task(

@@ -20,6 +20,10 @@ class CameraSpec:
         lookat: (x, y, z) point the camera looks at, world frame.
         name: a short label, stored with datasets and checkpoints.
         width, height: image size in pixels (160 by default, as in the paper).
+        views: when given, the frame is these cameras' pictures stacked from top to bottom
+            (each as wide as the frame, their heights adding up to its height), so that one
+            frame shows the scene from several sides; the camera's own pose is then the
+            first view's. Build one with :meth:`stacked`.
     """
 
     distance: float
@@ -29,6 +33,7 @@ class CameraSpec:
     name: str = "custom"
     width: int = IMAGE_SIZE
     height: int = IMAGE_SIZE
+    views: tuple[CameraSpec, ...] = ()
 
     def __post_init__(self) -> None:
         if self.distance <= 0:
@@ -39,6 +44,35 @@ class CameraSpec:
             raise ValueError(f"camera lookat must be (x, y, z), got {self.lookat}")
         if self.width <= 0 or self.height <= 0:
             raise ValueError(f"camera size must be positive, got {self.width}x{self.height}")
+        if self.views:
+            if any(v.views for v in self.views):
+                raise ValueError("a view of a stacked camera cannot be stacked itself")
+            widths = {v.width for v in self.views}
+            heights = sum(v.height for v in self.views)
+            if widths != {self.width} or heights != self.height:
+                raise ValueError(
+                    f"stacked views must be {self.width} px wide with heights adding up to "
+                    f"{self.height}, got widths {sorted(widths)} and heights "
+                    f"{[v.height for v in self.views]}"
+                )
+
+    @classmethod
+    def stacked(cls, name: str, *views: CameraSpec) -> CameraSpec:
+        """A camera whose frame is ``views`` stacked from top to bottom.
+
+        >>> a = CameraSpec(0.5, 90.0, -15.0, (0.0, 0.0, 0.0), "side", height=80)
+        >>> b = CameraSpec(0.5, 0.0, -15.0, (0.0, 0.0, 0.0), "front", height=80)
+        >>> cam = CameraSpec.stacked("two", a, b)
+        >>> (cam.width, cam.height, [v.name for v in cam.views])
+        (160, 160, ['side', 'front'])
+        >>> CameraSpec.from_dict(cam.to_dict()) == cam
+        True
+        """
+        if not views:
+            raise ValueError("a stacked camera needs at least one view")
+        first = views[0]
+        return cls(first.distance, first.azimuth, first.elevation, first.lookat, name,
+                   width=first.width, height=sum(v.height for v in views), views=tuple(views))
 
     def mujoco_config(self) -> dict[str, Any]:
         """The ``default_camera_config`` dict that Gymnasium's MuJoCo envs accept."""
@@ -54,12 +88,18 @@ class CameraSpec:
         }
 
     def to_dict(self) -> dict[str, Any]:
+        """As recorded with datasets and classifiers; ``views`` only when stacked, so the
+        records of single-view cameras are as they were before views existed."""
         d = asdict(self)
         d["lookat"] = list(self.lookat)
+        d.pop("views")
+        if self.views:
+            d["views"] = [v.to_dict() for v in self.views]
         return d
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> CameraSpec:
         d = dict(d)
         d["lookat"] = tuple(float(v) for v in d["lookat"])
+        d["views"] = tuple(cls.from_dict(v) for v in d.get("views", ()))
         return cls(**d)

@@ -53,6 +53,28 @@ def _offscreen_viewer(env: Any) -> Any:
     return viewer
 
 
+VIEWS_ATTR = "_visreward_views"
+"""Attribute of the unwrapped env holding its stacked views (set by :func:`enable_views`)."""
+
+
+def enable_views(env: Any, views: Any) -> None:
+    """Draw every frame of ``env`` as ``views`` (``CameraSpec`` s) stacked from top to
+    bottom: each view is rendered into its own strip of the frame's viewport, with its own
+    aspect ratio, and the frame is read back once."""
+    import mujoco
+
+    cams, top = [], 0
+    for view in views:
+        cam = mujoco.MjvCamera()
+        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+        cam.trackbodyid = -1
+        cam.distance, cam.azimuth, cam.elevation = view.distance, view.azimuth, view.elevation
+        cam.lookat[:] = view.lookat
+        cams.append((cam, top, int(view.width), int(view.height)))
+        top += int(view.height)
+    setattr(env.unwrapped, VIEWS_ATTR, tuple(cams))
+
+
 def _draw(env: Any, segmentation: bool = False) -> tuple[Any, np.ndarray]:
     """Draw the env's scene in its own context; (viewer, flipped (H, W, 3) uint8 pixels)."""
     import mujoco
@@ -62,14 +84,23 @@ def _draw(env: Any, segmentation: bool = False) -> tuple[Any, np.ndarray]:
         unwrapped._render_callback()  # Fetch moves its target site here
     v = _offscreen_viewer(env)
     v.make_context_current()
-    mujoco.mjv_updateScene(
-        v.model, v.data, v.vopt, v.pert, v.cam, mujoco.mjtCatBit.mjCAT_ALL, v.scn
-    )
+    views = getattr(unwrapped, VIEWS_ATTR, None)
     flags = (mujoco.mjtRndFlag.mjRND_SEGMENT, mujoco.mjtRndFlag.mjRND_IDCOLOR)
-    for f in flags:
-        v.scn.flags[f] = int(segmentation)
     try:
-        mujoco.mjr_render(v.viewport, v.scn, v.con)
+        for f in flags:
+            v.scn.flags[f] = int(segmentation)
+        if views is None:
+            mujoco.mjv_updateScene(
+                v.model, v.data, v.vopt, v.pert, v.cam, mujoco.mjtCatBit.mjCAT_ALL, v.scn
+            )
+            mujoco.mjr_render(v.viewport, v.scn, v.con)
+        for cam, top, width, height in views or ():
+            mujoco.mjv_updateScene(
+                v.model, v.data, v.vopt, v.pert, cam, mujoco.mjtCatBit.mjCAT_ALL, v.scn
+            )
+            # GL's rows count from the bottom; the frame is flipped below
+            rect = mujoco.MjrRect(0, v.viewport.height - top - height, width, height)
+            mujoco.mjr_render(rect, v.scn, v.con)
     finally:
         for f in flags:
             v.scn.flags[f] = 0
