@@ -61,3 +61,14 @@ def test_refine_regularisers_prints_every_variant(inputs):
     for row in ("as trained (no refinement)", "smooth 0.1 + mixup 1", "mixup 1 only",
                 "smooth 0.1 only", "neither"):
         assert f"| {row}" in out, row
+
+
+def test_view_ab_scores_each_arm_on_the_same_states(inputs):
+    arm = f"pendulum={inputs / 'clf.pt'}"
+    out = _bench("view_ab.py", "--arm", arm, "--arm", arm, "--policy",
+                 inputs / "run" / "model.zip", "--algo", "td3", "--engine", "sb3",
+                 "--episodes", 1)
+    rows = [ln for ln in out.splitlines() if ln.startswith("| pendulum (clf.pt)")]
+    # two tables, two arms each; the same classifier on the same states scores the same
+    assert len(rows) == 4 and rows[0] == rows[1] and rows[2] == rows[3], out
+    assert "called success" in out and "Spearman rho" in out
