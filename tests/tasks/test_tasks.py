@@ -16,7 +16,8 @@ def test_unknown_task_names_closest():
 
 
 def test_four_builtin_tasks():
-    assert set(ALL) == {"pendulum", "reacher", "pusher", "fetch-reach"}
+    # the paper's four, and Fetch through two stacked views
+    assert set(ALL) == {"pendulum", "reacher", "pusher", "fetch-reach", "fetch-reach-2v"}
     assert get_task("pendulum").threshold == 0.15
     for name in ("reacher", "pusher", "fetch-reach"):
         assert get_task(name).threshold == 0.01
@@ -60,7 +61,7 @@ def _measure_from_obs(name, obs):
         return float(np.linalg.norm(obs[8:10]))
     if name == "pusher":  # [qpos 7, qvel 7, tips_arm, object, goal (x, y, z each)]
         return float(np.linalg.norm(obs[17:19] - obs[20:22]))
-    assert name == "fetch-reach"  # achieved_goal is the grip site's position
+    assert name in ("fetch-reach", "fetch-reach-2v")  # achieved_goal is the grip site's position
     return float(np.linalg.norm(obs["achieved_goal"] - obs["desired_goal"]))
 
 
@@ -285,3 +286,11 @@ def test_a_stacked_camera_draws_each_view_into_its_strip():
 
     with pytest.raises(ConfigError, match="x-ray markers are drawn for one view"):
         dataclasses.replace(stacked, xray=True)
+    # the builtin variant: fetch-reach's env and expert, its tuned hyperparameter entries
+    from visreward.agents.algos import hyperparams
+
+    variant = get_task("fetch-reach-2v")
+    assert variant.camera == FETCH_TWO_VIEWS and variant.env_id == base.env_id
+    for algo in ("sac", "td3"):
+        assert hyperparams(algo, "fetch-reach-2v") == hyperparams(algo, "fetch-reach")
+    assert hyperparams("sac", "fetch-reach") != hyperparams("sac", "__none__")

@@ -71,12 +71,16 @@ def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
 
 
 def hyperparams(algo: str, task: str, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The algorithm's defaults, updated by the task's entry, then by ``overrides``."""
+    """The algorithm's defaults, updated by the task's entry, then by ``overrides``. A
+    task variant (``Task.hyperparams_task``) uses the entry of the task it varies."""
+    from visreward.tasks import TASKS
+
     ALGORITHMS.get(algo)
     text = resources.files("visreward").joinpath(f"configs/hyperparams/{algo}.yaml").read_text()
     table = yaml.safe_load(text) or {}
     params = dict(table.get("default", {}))
-    params.update(table.get(task, {}) or {})
+    entry = TASKS.get(task).hyperparams_task if task in TASKS else None
+    params.update(table.get(entry or task, {}) or {})
     params.update(overrides or {})
     return params
 

@@ -86,6 +86,8 @@ class Task:
             ``"resize"`` (scale the whole frame), ``"center-crop"`` (the largest centred
             square, scaled) or ``None``: a frame of another size is an error naming it.
             See :func:`visreward.tasks.rendering.fit_frame`.
+        hyperparams_task: the task whose entries of the hyperparameter YAMLs this one uses
+            (a variant of that task, e.g. another view of the same env); ``None``: its own.
     """
 
     name: str
@@ -102,6 +104,7 @@ class Task:
     xray: bool = False
     revision: int = 1
     render_fit: str | None = None
+    hyperparams_task: str | None = None
 
     def __post_init__(self) -> None:
         if self.render_fit is not None and self.render_fit not in RENDER_FITS:

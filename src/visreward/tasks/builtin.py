@@ -8,6 +8,7 @@ names as the cause of its worst visual-reward results.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import gymnasium as gym
@@ -176,4 +177,11 @@ BUILTIN_TASKS: tuple[Task, ...] = (
         # by 0.07 with it (see the README); Task.xray keeps it available
         revision=4,
     ),
+)
+_FETCH = BUILTIN_TASKS[-1]
+BUILTIN_TASKS += (
+    # Fetch Reach through FETCH_TWO_VIEWS (beyond the paper; its env, goals and expert are
+    # fetch-reach's): a visual reward is far harder to exploit through it (README, Tasks)
+    dataclasses.replace(_FETCH, name="fetch-reach-2v", camera=FETCH_TWO_VIEWS,
+                        hyperparams_task="fetch-reach"),
 )
