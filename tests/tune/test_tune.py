@@ -30,19 +30,31 @@ def _states(folder):
     return [t.state.name for t in open_study(folder).get_trials(deepcopy=False)]
 
 
+def _states_so_far(folder):
+    """The trial states while a tune runs: none until its database holds the study (SQLite
+    makes the file before Optuna writes the study's record into it)."""
+    try:
+        return _states(folder) if (folder / "tune.db").exists() else []
+    except ConfigError as exc:
+        if "Record does not exist" not in str(exc):
+            raise
+        return []
+
+
 def test_tune_writes_outputs_and_resumes_after_kill(tmp_path):
     out = tmp_path / "tune"
     cmd = [sys.executable, "-m", "visreward.cli", "tune", *ARGS, "--trials", "3",
            "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             start_new_session=True)
-    deadline = time.time() + 300
+    deadline, states = time.time() + 600, []
     while time.time() < deadline and proc.poll() is None:  # kill once one trial finished
-        states = _states(out) if (out / "tune.db").exists() else []  # and the next began
+        states = _states_so_far(out)  # and the next began
         if "COMPLETE" in states and "RUNNING" in states:
             break
-        time.sleep(0.2)
+        time.sleep(0.5)
     assert proc.poll() is None, proc.stdout.read().decode()  # still running: kill it
+    assert "COMPLETE" in states, f"no trial finished in time: {states}"
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     first = [t for t in open_study(out).get_trials() if t.state.name == "COMPLETE"]
