@@ -125,9 +125,10 @@ def remove_leftovers(folder: str | Path, skip: tuple[str, ...] = ()) -> list[Pat
     """
     removed, folder = [], Path(folder)
     for p in sorted(folder.rglob(f".*{TMP_MARK}*"), key=lambda q: len(q.parts)):
-        if p.relative_to(folder).parts[0] in skip and len(p.relative_to(folder).parts) > 1:
+        parts = p.relative_to(folder).parts
+        if len(parts) > 1 and parts[0] in skip:
             continue
-        if not p.name.startswith(".") or not (p.exists() or p.is_symlink()):
+        if not (p.exists() or p.is_symlink()):
             continue  # inside a folder removed already
         if p.is_dir() and not p.is_symlink():
             shutil.rmtree(p, ignore_errors=True)

@@ -63,16 +63,18 @@ def enable_views(env: Any, views: Any) -> None:
     aspect ratio, and the frame is read back once."""
     import mujoco
 
-    cams, top = [], 0
+    total = sum(int(view.height) for view in views)
+    targets, top = [], 0
     for view in views:
         cam = mujoco.MjvCamera()
-        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-        cam.trackbodyid = -1
-        cam.distance, cam.azimuth, cam.elevation = view.distance, view.azimuth, view.elevation
-        cam.lookat[:] = view.lookat
-        cams.append((cam, top, int(view.width), int(view.height)))
+        for key, value in view.mujoco_config().items():  # the pose gymnasium's camera gets
+            setattr(cam, key, value)
+        # GL's rows count from the bottom; the frame is flipped after it is read back
+        rect = mujoco.MjrRect(0, total - top - int(view.height), int(view.width),
+                              int(view.height))
+        targets.append((cam, rect))
         top += int(view.height)
-    setattr(env.unwrapped, VIEWS_ATTR, tuple(cams))
+    setattr(env.unwrapped, VIEWS_ATTR, tuple(targets))
 
 
 def _draw(env: Any, segmentation: bool = False) -> tuple[Any, np.ndarray]:
@@ -89,17 +91,10 @@ def _draw(env: Any, segmentation: bool = False) -> tuple[Any, np.ndarray]:
     try:
         for f in flags:
             v.scn.flags[f] = int(segmentation)
-        if views is None:
-            mujoco.mjv_updateScene(
-                v.model, v.data, v.vopt, v.pert, v.cam, mujoco.mjtCatBit.mjCAT_ALL, v.scn
-            )
-            mujoco.mjr_render(v.viewport, v.scn, v.con)
-        for cam, top, width, height in views or ():
+        for cam, rect in views or ((v.cam, v.viewport),):
             mujoco.mjv_updateScene(
                 v.model, v.data, v.vopt, v.pert, cam, mujoco.mjtCatBit.mjCAT_ALL, v.scn
             )
-            # GL's rows count from the bottom; the frame is flipped below
-            rect = mujoco.MjrRect(0, v.viewport.height - top - height, width, height)
             mujoco.mjr_render(rect, v.scn, v.con)
     finally:
         for f in flags:
