@@ -322,6 +322,11 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     if args.show:
         print(show(args.show))
         return 0
+    if args.compare:
+        from visreward.tune.validate import compare
+
+        print(compare(args.compare), end="")
+        return 0
     if args.validate:
         from visreward.tune.validate import table, validate
 
@@ -483,6 +488,9 @@ def build_parser() -> argparse.ArgumentParser:
     tu.add_argument("--validate", metavar="DIR", default=None,
                     help="train the packaged and the tuned entry of a tuning on --seeds it "
                     "never used, at its budget (or --steps), and compare their test success")
+    tu.add_argument("--compare", metavar="DIR", nargs="+", default=None,
+                    help="print one table of several tunings' validations (packaged vs "
+                    "tuned per task and algorithm); run nothing")
     tu.add_argument("--seeds", default=None, metavar="S1,S2",
                     help="--validate: the seeds (not the tuning's --seed)")
     tu.add_argument("--episodes", type=_positive_int, default=100,

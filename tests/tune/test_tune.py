@@ -208,3 +208,13 @@ def test_validate_compares_packaged_and_tuned_on_new_seeds(tmp_path, capsys):
         ev = json.loads((out / "validation" / arm / "seed1" / "eval.json").read_text())
         assert ev["episodes"] == 2
     assert "| packaged |" in (out / "validation.md").read_text()
+    assert summary["packaged_hyperparams"] == packaged["hyperparams"]
+    assert summary["tuned_hyperparams"] == tuned["hyperparams"]
+    capsys.readouterr()
+    assert main(["tune", "--compare", str(out)]) == 0
+    row = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("| pendulum")]
+    rates = {r["arm"]: f"{r['success_rate']:.0%}" for r in summary["runs"]}
+    assert row and row[0].startswith("| pendulum | sac | dense | 1200 | " + rates["packaged"])
+    assert f"**{rates['tuned']}**" in row[0]
+    assert main(["tune", "--compare", str(out / "trials")]) == 2  # not a validated tuning
+    assert "has no validation.json" in capsys.readouterr().err

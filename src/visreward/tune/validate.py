@@ -100,9 +100,14 @@ def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
     if failed:
         raise ConfigError(f"{len(failed)} validation run(s) failed (run the same command to "
                           f"resume): {'; '.join(failed)}")
+    # the packaged entry as it was when this validation trained (the YAML may adopt the
+    # tuned one later, after which a new validation would compare it with itself)
+    packaged = json.loads((Path(items[0]["run_dir"]) / "config.json").read_text())[
+        "hyperparams"]
     summary = {"task": cfg["task"], "algo": cfg["algo"], "reward": cfg["reward"],
                "engine": cfg["engine"], "steps": steps, "episodes": episodes,
-               "seeds": seeds, "tuned_trial": win.number, "tuned_entry": best, "runs": sorted(
+               "seeds": seeds, "tuned_trial": win.number, "tuned_entry": best,
+               "packaged_hyperparams": packaged, "tuned_hyperparams": tuned, "runs": sorted(
                    results, key=lambda r: (ARMS.index(r["arm"]), r["seed"]))}
     for arm in ARMS:
         rates = [r["success_rate"] for r in results if r["arm"] == arm]
@@ -128,3 +133,50 @@ def table(summary: dict[str, Any], command: list[str] | None = None) -> str:
     if command:
         lines += ["", "Command: " + " ".join(command)]
     return "\n".join(lines) + "\n"
+
+
+def _hyperparams(folder: Path, summary: dict[str, Any], arm: str) -> Any:
+    """An arm's resolved hyperparameters: recorded in the summary, or (validations written
+    before they were) in its first run folder's config.json."""
+    if f"{arm}_hyperparams" in summary:
+        return summary[f"{arm}_hyperparams"]
+    run = folder / "validation" / arm / f"seed{summary['seeds'][0]}" / "config.json"
+    return json.loads(run.read_text())["hyperparams"] if run.is_file() else None
+
+
+def compare(folders: list[str | Path]) -> str:
+    """One markdown table of several tunings' validations (``visreward tune --compare``):
+    per task and algorithm, the packaged and the tuned entry's test success per seed and
+    mean, and their training speed, at the validation's equal budget."""
+    if not folders:
+        raise ConfigError("--compare needs at least one tuning folder")
+    rows = ["| task | algorithm | reward | steps | packaged: per seed | packaged: mean | "
+            "tuned: per seed | tuned: mean | steps/s packaged / tuned |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    notes = []
+    for folder in map(Path, folders):
+        path = folder / "validation.json"
+        if not path.is_file():
+            raise ConfigError(f"{folder} has no validation.json: run `visreward tune "
+                              f"--validate {folder} --seeds ...` first")
+        s = json.loads(path.read_text())
+        cells = {}
+        for arm in ARMS:
+            runs = [r for r in s["runs"] if r["arm"] == arm]
+            rates = " / ".join(f"{r['success_rate']:.0%}" for r in runs)
+            speed = [r["steps_per_s"] for r in runs]
+            cells[arm] = (rates, f"{s[arm]['mean_success']:.0%}",
+                          f"{min(speed):.0f}-{max(speed):.0f}")
+        same = _hyperparams(folder, s, "packaged") == _hyperparams(folder, s, "tuned")
+        if same:
+            notes.append(f"{folder}: the packaged entry was already the tuned one when it "
+                         "was validated")
+        rows.append(f"| {s['task']} | {s['algo']} | {s['reward']} | {s['steps']} | "
+                    f"{cells['packaged'][0]} | {cells['packaged'][1]} | {cells['tuned'][0]} | "
+                    f"**{cells['tuned'][1]}** | {cells['packaged'][2]} / "
+                    f"{cells['tuned'][2]} |")
+    seeds = sorted({tuple(json.loads((Path(f) / "validation.json").read_text())["seeds"])
+                    for f in folders})
+    foot = [f"Seeds {', '.join('/'.join(map(str, t)) for t in seeds)} (never used by the "
+            "tunings); success over each validation's test episodes."]
+    return "\n".join(rows + [""] + foot + [f"Note: {n}." for n in notes]) + "\n"
