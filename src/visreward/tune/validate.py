@@ -102,7 +102,7 @@ def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
                           f"resume): {'; '.join(failed)}")
     # the packaged entry as it was when this validation trained (the YAML may adopt the
     # tuned one later, after which a new validation would compare it with itself)
-    packaged = json.loads((Path(items[0]["run_dir"]) / "config.json").read_text())[
+    packaged = json.loads((Path(str(items[0]["run_dir"])) / "config.json").read_text())[
         "hyperparams"]
     summary = {"task": cfg["task"], "algo": cfg["algo"], "reward": cfg["reward"],
                "engine": cfg["engine"], "steps": steps, "episodes": episodes,
