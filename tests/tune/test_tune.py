@@ -215,6 +215,10 @@ def test_validate_compares_packaged_and_tuned_on_new_seeds(tmp_path, capsys):
     row = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("| pendulum")]
     rates = {r["arm"]: f"{r['success_rate']:.0%}" for r in summary["runs"]}
     assert row and row[0].startswith("| pendulum | sac | dense | 1200 | " + rates["packaged"])
-    assert f"**{rates['tuned']}**" in row[0]
+    gain = 100 * (summary["tuned"]["mean_success"] - summary["packaged"]["mean_success"])
+    assert f"| {gain:+.0f} points |" in row[0]
+    if gain:  # the better mean is in bold
+        best = "tuned" if gain > 0 else "packaged"
+        assert f"**{summary[best]['mean_success']:.0%}**" in row[0]
     assert main(["tune", "--compare", str(out / "trials")]) == 2  # not a validated tuning
     assert "has no validation.json" in capsys.readouterr().err

@@ -151,8 +151,8 @@ def compare(folders: list[str | Path]) -> str:
     if not folders:
         raise ConfigError("--compare needs at least one tuning folder")
     rows = ["| task | algorithm | reward | steps | packaged: per seed | packaged: mean | "
-            "tuned: per seed | tuned: mean | steps/s packaged / tuned |",
-            "|---|---|---|---|---|---|---|---|---|"]
+            "tuned: per seed | tuned: mean | tuned - packaged | steps/s packaged / tuned |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
     notes = []
     for folder in map(Path, folders):
         path = folder / "validation.json"
@@ -167,13 +167,18 @@ def compare(folders: list[str | Path]) -> str:
             speed = [r["steps_per_s"] for r in runs]
             cells[arm] = (rates, f"{s[arm]['mean_success']:.0%}",
                           f"{min(speed):.0f}-{max(speed):.0f}")
+        gain = s["tuned"]["mean_success"] - s["packaged"]["mean_success"]
+        win = "tuned" if gain > 0 else "packaged" if gain < 0 else None
+        for arm in ARMS:  # the better mean in bold
+            if arm == win:
+                cells[arm] = (cells[arm][0], f"**{cells[arm][1]}**", cells[arm][2])
         same = _hyperparams(folder, s, "packaged") == _hyperparams(folder, s, "tuned")
         if same:
             notes.append(f"{folder}: the packaged entry was already the tuned one when it "
                          "was validated")
         rows.append(f"| {s['task']} | {s['algo']} | {s['reward']} | {s['steps']} | "
                     f"{cells['packaged'][0]} | {cells['packaged'][1]} | {cells['tuned'][0]} | "
-                    f"**{cells['tuned'][1]}** | {cells['packaged'][2]} / "
+                    f"{cells['tuned'][1]} | {100 * gain:+.0f} points | {cells['packaged'][2]} / "
                     f"{cells['tuned'][2]} |")
     seeds = sorted({tuple(json.loads((Path(f) / "validation.json").read_text())["seeds"])
                     for f in folders})
