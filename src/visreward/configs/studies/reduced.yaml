@@ -26,8 +26,13 @@
 # Fetch SAC runs hash differently, so a resumed study trains them again rather than mixing.
 # So is SAC's Reacher entry (dense 92% / 97% / 92% at 50k steps on seeds 1-3, against 6% /
 # 6% / 8% for the entry this study ran with; its curves are at 100% of 10 episodes from 40k,
-# this study's Reacher budget), and its Reacher SAC runs hash differently too. TD3, DDPG
-# and PPO entries, and every Pusher entry, are not tuned: their budgets here are unchanged.
+# this study's Reacher budget), and its Reacher SAC runs hash differently too. TD3's
+# Fetch and Reacher entries and PPO's Pendulum entry were tuned and kept (no clear win on
+# seeds 1-3; README, "Tuning the oracle baselines"): packaged TD3 dense reaches a mean 48%
+# on Fetch at 20k and 18% on Reacher at 50k, packaged PPO 2% on Pendulum at 20k (this
+# study's budget) and 80% at 30k. Pusher's dense reward (-D_P) is flat until the arm
+# touches the object, and SAC at 30k never moved it (0%, against the expert's 47%). DDPG
+# is not tuned. The budgets here are unchanged.
 name: reduced
 tasks: [pendulum, reacher, pusher, fetch-reach]
 algorithms: [ddpg, td3, sac, ppo]

@@ -10,8 +10,11 @@
 # 78% (mean 82%) at 20k steps, against 47% for the previous entry; Reacher 92% / 97% / 92%
 # (mean 94%) at 50k, against 6% / 6% / 8% for the previous entry (its learning curves
 # at 40k: 100% of 10 episodes on each seed). 30k on Fetch leaves room for the visual rewards.
-# TD3's entries are not tuned: at the packaged one TD3 dense on Reacher was at 0% to 130k
-# and 10% at 140k, so expect TD3's oracle to fail Reacher at 50k. Cost: 48 runs; about
+# TD3's entries were tuned too and kept (README, "Measured: TD3 on ..."): the packaged
+# TD3 dense reaches 11% / 82% / 50% (mean 48%) on Fetch at 20k and 20% / 34% / 0% (mean
+# 18%) on Reacher at 50k over seeds 1-3, and the tuned entries' 52% and 26% were not
+# clear wins. On a third of its seeds TD3's actor saturates (one corner action on every
+# step), so expect TD3's oracle to stay under 80% on both tasks. Cost: 48 runs; about
 # 2.5 h for Fetch (the tuned SAC entry trains at ~20 steps/s per worker with 2 workers
 # busy, TD3 at ~50) and about 3.5 h for Reacher (SAC ~45 steps/s per worker with 2 busy,
 # visual runs slower), plus ~1 min of evaluation per run. Reacher was 100k before its
