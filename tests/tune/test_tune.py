@@ -222,3 +222,7 @@ def test_validate_compares_packaged_and_tuned_on_new_seeds(tmp_path, capsys):
         assert f"**{summary[best]['mean_success']:.0%}**" in row[0]
     assert main(["tune", "--compare", str(out / "trials")]) == 2  # not a validated tuning
     assert "has no validation.json" in capsys.readouterr().err
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "validation.json").write_text('{"runs": []}')
+    assert main(["tune", "--compare", str(tmp_path / "bad")]) == 2
+    assert "is not a validation summary" in capsys.readouterr().err

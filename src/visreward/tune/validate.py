@@ -154,12 +154,18 @@ def compare(folders: list[str | Path]) -> str:
             "tuned: per seed | tuned: mean | tuned - packaged | steps/s packaged / tuned |",
             "|---|---|---|---|---|---|---|---|---|---|"]
     notes = []
+    seeds: set[tuple[int, ...]] = set()
     for folder in map(Path, folders):
         path = folder / "validation.json"
         if not path.is_file():
             raise ConfigError(f"{folder} has no validation.json: run `visreward tune "
                               f"--validate {folder} --seeds ...` first")
-        s = json.loads(path.read_text())
+        try:
+            s = json.loads(path.read_text())
+            seeds.add(tuple(s["seeds"]))
+        except (ValueError, KeyError, TypeError) as exc:
+            raise ConfigError(f"{path} is not a validation summary ({exc}); rerun "
+                              f"`visreward tune --validate {folder}`") from None
         cells = {}
         for arm in ARMS:
             runs = [r for r in s["runs"] if r["arm"] == arm]
@@ -172,16 +178,14 @@ def compare(folders: list[str | Path]) -> str:
         for arm in ARMS:  # the better mean in bold
             if arm == win:
                 cells[arm] = (cells[arm][0], f"**{cells[arm][1]}**", cells[arm][2])
-        same = _hyperparams(folder, s, "packaged") == _hyperparams(folder, s, "tuned")
-        if same:
+        packaged = _hyperparams(folder, s, "packaged")
+        if packaged is not None and packaged == _hyperparams(folder, s, "tuned"):
             notes.append(f"{folder}: the packaged entry was already the tuned one when it "
                          "was validated")
         rows.append(f"| {s['task']} | {s['algo']} | {s['reward']} | {s['steps']} | "
                     f"{cells['packaged'][0]} | {cells['packaged'][1]} | {cells['tuned'][0]} | "
                     f"{cells['tuned'][1]} | {100 * gain:+.0f} points | {cells['packaged'][2]} / "
                     f"{cells['tuned'][2]} |")
-    seeds = sorted({tuple(json.loads((Path(f) / "validation.json").read_text())["seeds"])
-                    for f in folders})
-    foot = [f"Seeds {', '.join('/'.join(map(str, t)) for t in seeds)} (never used by the "
+    foot = [f"Seeds {', '.join('/'.join(map(str, t)) for t in sorted(seeds))} (never used by the "
             "tunings); success over each validation's test episodes."]
     return "\n".join(rows + [""] + foot + [f"Note: {n}." for n in notes]) + "\n"
