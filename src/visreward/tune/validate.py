@@ -21,6 +21,11 @@ from visreward.tune.report import best_trial, load_best, open_study
 ARMS = ("packaged", "tuned")
 
 
+def run_folder(folder: Path, arm: str, seed: int) -> Path:
+    """The run folder of one arm's validation on one seed."""
+    return folder / "validation" / arm / f"seed{seed}"
+
+
 def _validate_one(item: dict[str, Any]) -> dict[str, Any]:
     """Train (or resume) one run folder and evaluate it; picklable for the backends."""
     threads = int(item.get("threads") or 1)
@@ -80,7 +85,7 @@ def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
                            checkpoint_every=max(every, steps // 4),
                            threshold=cfg.get("threshold"), engine=cfg["engine"])
             items.append({"spec": spec.to_dict(), "arm": arm, "episodes": episodes,
-                          "run_dir": str(folder / "validation" / arm / f"seed{seed}"),
+                          "run_dir": str(run_folder(folder, arm, seed)),
                           "threads": threads, "command": command})
     log(f"tune: validating {cfg['algo']} on {cfg['task']}: packaged vs tuned, seeds "
         f"{seeds}, {steps} steps, {episodes} test episodes each ({len(items)} runs)")
@@ -102,8 +107,8 @@ def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
                           f"resume): {'; '.join(failed)}")
     # the packaged entry as it was when this validation trained (the YAML may adopt the
     # tuned one later, after which a new validation would compare it with itself)
-    packaged = json.loads((Path(str(items[0]["run_dir"])) / "config.json").read_text())[
-        "hyperparams"]
+    packaged = json.loads((run_folder(folder, "packaged", seeds[0]) / "config.json")
+                          .read_text())["hyperparams"]
     summary = {"task": cfg["task"], "algo": cfg["algo"], "reward": cfg["reward"],
                "engine": cfg["engine"], "steps": steps, "episodes": episodes,
                "seeds": seeds, "tuned_trial": win.number, "tuned_entry": best,
@@ -140,8 +145,24 @@ def _hyperparams(folder: Path, summary: dict[str, Any], arm: str) -> Any:
     before they were) in its first run folder's config.json."""
     if f"{arm}_hyperparams" in summary:
         return summary[f"{arm}_hyperparams"]
-    run = folder / "validation" / arm / f"seed{summary['seeds'][0]}" / "config.json"
+    run = run_folder(folder, arm, summary["seeds"][0]) / "config.json"
     return json.loads(run.read_text())["hyperparams"] if run.is_file() else None
+
+
+def _compare_row(s: dict[str, Any]) -> str:
+    """One validation summary as a row of ``compare``'s table, the better mean in bold."""
+    gain = s["tuned"]["mean_success"] - s["packaged"]["mean_success"]
+    win = "tuned" if gain > 0 else "packaged" if gain < 0 else None
+    cells = []
+    for arm in ARMS:
+        runs = [r for r in s["runs"] if r["arm"] == arm]
+        mean = f"{s[arm]['mean_success']:.0%}"
+        cells += [" / ".join(f"{r['success_rate']:.0%}" for r in runs),
+                  f"**{mean}**" if arm == win else mean]
+    speeds = [[r["steps_per_s"] for r in s["runs"] if r["arm"] == arm] for arm in ARMS]
+    speed = " / ".join(f"{min(v):.0f}-{max(v):.0f}" for v in speeds)
+    return (f"| {s['task']} | {s['algo']} | {s['reward']} | {s['steps']} | "
+            + " | ".join(cells) + f" | {100 * gain:+.0f} points | {speed} |")
 
 
 def compare(folders: list[str | Path]) -> str:
@@ -162,30 +183,15 @@ def compare(folders: list[str | Path]) -> str:
                               f"--validate {folder} --seeds ...` first")
         try:
             s = json.loads(path.read_text())
+            rows.append(_compare_row(s))
             seeds.add(tuple(s["seeds"]))
-        except (ValueError, KeyError, TypeError) as exc:
-            raise ConfigError(f"{path} is not a validation summary ({exc}); rerun "
+            packaged = _hyperparams(folder, s, "packaged")
+        except (ValueError, KeyError, TypeError, IndexError) as exc:
+            raise ConfigError(f"{path} is not a validation summary ({exc!r}); rerun "
                               f"`visreward tune --validate {folder}`") from None
-        cells = {}
-        for arm in ARMS:
-            runs = [r for r in s["runs"] if r["arm"] == arm]
-            rates = " / ".join(f"{r['success_rate']:.0%}" for r in runs)
-            speed = [r["steps_per_s"] for r in runs]
-            cells[arm] = (rates, f"{s[arm]['mean_success']:.0%}",
-                          f"{min(speed):.0f}-{max(speed):.0f}")
-        gain = s["tuned"]["mean_success"] - s["packaged"]["mean_success"]
-        win = "tuned" if gain > 0 else "packaged" if gain < 0 else None
-        for arm in ARMS:  # the better mean in bold
-            if arm == win:
-                cells[arm] = (cells[arm][0], f"**{cells[arm][1]}**", cells[arm][2])
-        packaged = _hyperparams(folder, s, "packaged")
         if packaged is not None and packaged == _hyperparams(folder, s, "tuned"):
             notes.append(f"{folder}: the packaged entry was already the tuned one when it "
                          "was validated")
-        rows.append(f"| {s['task']} | {s['algo']} | {s['reward']} | {s['steps']} | "
-                    f"{cells['packaged'][0]} | {cells['packaged'][1]} | {cells['tuned'][0]} | "
-                    f"{cells['tuned'][1]} | {100 * gain:+.0f} points | {cells['packaged'][2]} / "
-                    f"{cells['tuned'][2]} |")
-    foot = [f"Seeds {', '.join('/'.join(map(str, t)) for t in sorted(seeds))} (never used by the "
-            "tunings); success over each validation's test episodes."]
+    foot = [f"Seeds {', '.join('/'.join(map(str, t)) for t in sorted(seeds))} (never used by "
+            "the tunings); success over each validation's test episodes."]
     return "\n".join(rows + [""] + foot + [f"Note: {n}." for n in notes]) + "\n"
