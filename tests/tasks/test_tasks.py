@@ -1,4 +1,5 @@
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
@@ -16,8 +17,9 @@ def test_unknown_task_names_closest():
 
 
 def test_four_builtin_tasks():
-    # the paper's four, and Fetch through two stacked views
-    assert set(ALL) == {"pendulum", "reacher", "pusher", "fetch-reach", "fetch-reach-2v"}
+    # the paper's four, and Fetch through two stacked views (fixed, or following the goal)
+    assert set(ALL) == {"pendulum", "reacher", "pusher", "fetch-reach", "fetch-reach-2v",
+                        "fetch-reach-goal"}
     assert get_task("pendulum").threshold == 0.15
     for name in ("reacher", "pusher", "fetch-reach"):
         assert get_task(name).threshold == 0.01
@@ -61,7 +63,7 @@ def _measure_from_obs(name, obs):
         return float(np.linalg.norm(obs[8:10]))
     if name == "pusher":  # [qpos 7, qvel 7, tips_arm, object, goal (x, y, z each)]
         return float(np.linalg.norm(obs[17:19] - obs[20:22]))
-    assert name in ("fetch-reach", "fetch-reach-2v")  # achieved_goal is the grip site's position
+    assert name.startswith("fetch-reach")  # achieved_goal is the grip site's position
     return float(np.linalg.norm(obs["achieved_goal"] - obs["desired_goal"]))
 
 
@@ -294,3 +296,44 @@ def test_a_stacked_camera_draws_each_view_into_its_strip():
     for algo in ("sac", "td3"):
         assert hyperparams(algo, "fetch-reach-2v") == hyperparams(algo, "fetch-reach")
     assert hyperparams("sac", "fetch-reach") != hyperparams("sac", "__none__")
+
+
+def test_a_tracking_camera_keeps_the_goal_at_the_centre_of_each_view():
+    """fetch-reach-goal's views follow the goal site: the goal marker's pixels are centred
+    in both strips whatever the episode's goal, while in fetch-reach-2v's fixed views they
+    move with it; an unknown site is one clear error naming the model's sites."""
+    import dataclasses
+
+    from visreward.errors import ConfigError
+    from visreward.tasks.camera import CameraSpec
+    from visreward.tasks.rendering import render_segmentation
+
+    def goal_centres(task, seed):
+        env = task.make_env()
+        env.reset(seed=seed)
+        u = env.unwrapped
+        sid = mujoco.mj_name2id(u.model, mujoco.mjtObj.mjOBJ_SITE, "target0")
+        seg = render_segmentation(env)
+        env.close()
+        mask = (seg[..., 0] == int(mujoco.mjtObj.mjOBJ_SITE)) & (seg[..., 1] == sid)
+        out = []
+        for k in range(2):
+            rows, cols = np.nonzero(mask[80 * k: 80 * (k + 1)])
+            assert rows.size > 0, (task.name, seed, k)
+            out.append((rows.mean(), cols.mean()))
+        return np.asarray(out)
+
+    tracked, fixed = get_task("fetch-reach-goal"), get_task("fetch-reach-2v")
+    assert tracked.env_id == fixed.env_id and tracked.camera.tracks and not fixed.camera.tracks
+    seeds = (0, 1, 3)  # goals the gripper does not hide in the first frame (seed 2's does)
+    on = np.stack([goal_centres(tracked, s) for s in seeds])
+    off = np.stack([goal_centres(fixed, s) for s in seeds])
+    assert np.abs(on - [39.5, 79.5]).max() < 1.0, on  # strip centre (pixel centres)
+    assert np.ptp(off, axis=0).max() > 10.0, off  # the fixed views see the goal move
+    # records round-trip; an untracked camera's dict has no track key
+    assert CameraSpec.from_dict(tracked.camera.to_dict()) == tracked.camera
+    assert "track" not in fixed.camera.views[0].to_dict()
+    bad = dataclasses.replace(tracked, camera=dataclasses.replace(
+        tracked.camera.views[0], track="no-such-site", height=160))
+    with pytest.raises(ConfigError, match=r"'no-such-site'.*target0"):
+        bad.make_env()

@@ -150,10 +150,10 @@ class Task:
         env = HoldTerminalState(env, self.episode_steps)
         if render:
             set_render_fit(env, self.name, self.image_shape[:2], self.render_fit)
-        if render and self.camera is not None and self.camera.views:
+        if render and self.camera is not None and (self.camera.views or self.camera.tracks):
             from visreward.tasks.rendering import enable_views
 
-            enable_views(env, self.camera.views)
+            enable_views(env, self.camera.views or (self.camera,))
         if render and self.xray and self.goal_markers:
             from visreward.tasks.rendering import enable_xray
 

@@ -131,6 +131,20 @@ FETCH_TWO_VIEWS = CameraSpec.stacked(
     CameraSpec(0.5, 0.0, -15.0, (1.3, 0.75, 0.58), "fetch-front-strip", height=IMAGE_SIZE // 2),
 )
 
+# The same two directions, but each view follows the goal marker (site target0) at 0.4 m,
+# so the goal sits at the centre of both strips in every frame: a success looks alike for
+# every goal, and the camera can be closer in than a fixed view that must frame the whole
+# goal region (2.4 px per cm in each strip, against 1.9 for FETCH_TWO_VIEWS). The front view
+# looks back at the robot (azimuth 180), so the arm is behind the gripper, not in front of
+# the goal. Beyond the paper (README, Tasks).
+FETCH_GOAL_VIEWS = CameraSpec.stacked(
+    "fetch-goal-side+front",
+    CameraSpec(0.4, 90.0, -15.0, (1.3, 0.75, 0.58), "fetch-goal-side", height=IMAGE_SIZE // 2,
+               track="target0"),
+    CameraSpec(0.4, 180.0, -15.0, (1.3, 0.75, 0.58), "fetch-goal-front",
+               height=IMAGE_SIZE // 2, track="target0"),
+)
+
 BUILTIN_TASKS: tuple[Task, ...] = (
     Task(
         name="pendulum",
@@ -183,5 +197,8 @@ BUILTIN_TASKS += (
     # Fetch Reach through FETCH_TWO_VIEWS (beyond the paper; its env, goals and expert are
     # fetch-reach's): a visual reward is far harder to exploit through it (README, Tasks)
     dataclasses.replace(_FETCH, name="fetch-reach-2v", camera=FETCH_TWO_VIEWS,
+                        hyperparams_task="fetch-reach"),
+    # the same through FETCH_GOAL_VIEWS: two views that follow the goal (beyond the paper)
+    dataclasses.replace(_FETCH, name="fetch-reach-goal", camera=FETCH_GOAL_VIEWS,
                         hyperparams_task="fetch-reach"),
 )

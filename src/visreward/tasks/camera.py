@@ -24,6 +24,10 @@ class CameraSpec:
             (each as wide as the frame, their heights adding up to its height), so that one
             frame shows the scene from several sides; the camera's own pose is then the
             first view's. Build one with :meth:`stacked`.
+        track: when given, the name of a MuJoCo site that the camera follows: before each
+            frame, ``lookat`` is set to the site's current position (e.g. a goal marker that
+            moves every episode), so the camera keeps its distance and direction to it.
+            ``lookat`` is then only the pose before the first frame.
     """
 
     distance: float
@@ -34,6 +38,7 @@ class CameraSpec:
     width: int = IMAGE_SIZE
     height: int = IMAGE_SIZE
     views: tuple[CameraSpec, ...] = ()
+    track: str | None = None
 
     def __post_init__(self) -> None:
         if self.distance <= 0:
@@ -44,7 +49,11 @@ class CameraSpec:
             raise ValueError(f"camera lookat must be (x, y, z), got {self.lookat}")
         if self.width <= 0 or self.height <= 0:
             raise ValueError(f"camera size must be positive, got {self.width}x{self.height}")
+        if self.track is not None and not self.track:
+            raise ValueError("camera track must name a MuJoCo site, got ''")
         if self.views:
+            if self.track is not None:
+                raise ValueError("a stacked camera cannot track a site; its views can")
             if any(v.views for v in self.views):
                 raise ValueError("a view of a stacked camera cannot be stacked itself")
             widths = {v.width for v in self.views}
@@ -74,6 +83,11 @@ class CameraSpec:
         return cls(first.distance, first.azimuth, first.elevation, first.lookat, name,
                    width=first.width, height=sum(v.height for v in views), views=tuple(views))
 
+    @property
+    def tracks(self) -> bool:
+        """Whether this camera, or one of its views, follows a site."""
+        return self.track is not None or any(v.track is not None for v in self.views)
+
     def mujoco_config(self) -> dict[str, Any]:
         """The ``default_camera_config`` dict that Gymnasium's MuJoCo envs accept."""
         import numpy as np
@@ -89,10 +103,13 @@ class CameraSpec:
 
     def to_dict(self) -> dict[str, Any]:
         """As recorded with datasets and classifiers; ``views`` only when stacked, so the
-        records of single-view cameras are as they were before views existed."""
+        records of single-view cameras are as they were before views existed (and ``track``
+        only when set, for the same reason)."""
         d = asdict(self)
         d["lookat"] = list(self.lookat)
         d.pop("views")
+        if d["track"] is None:
+            d.pop("track")
         if self.views:
             d["views"] = [v.to_dict() for v in self.views]
         return d

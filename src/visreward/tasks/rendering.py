@@ -60,21 +60,36 @@ VIEWS_ATTR = "_visreward_views"
 def enable_views(env: Any, views: Any) -> None:
     """Draw every frame of ``env`` as ``views`` (``CameraSpec`` s) stacked from top to
     bottom: each view is rendered into its own strip of the frame's viewport, with its own
-    aspect ratio, and the frame is read back once."""
+    aspect ratio, and the frame is read back once. A view with a ``track`` site looks at
+    that site's current position in every frame (one view alone may track, too)."""
     import mujoco
 
+    model = env.unwrapped.model
     total = sum(int(view.height) for view in views)
     targets, top = [], 0
     for view in views:
         cam = mujoco.MjvCamera()
         for key, value in view.mujoco_config().items():  # the pose gymnasium's camera gets
             setattr(cam, key, value)
+        site = -1
+        if view.track is not None:
+            site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, view.track)
+            if site < 0:
+                raise ConfigError(f"camera {view.name!r} tracks site {view.track!r}, which "
+                                  f"the model has not (sites: {_site_names(model)})")
         # GL's rows count from the bottom; the frame is flipped after it is read back
         rect = mujoco.MjrRect(0, total - top - int(view.height), int(view.width),
                               int(view.height))
-        targets.append((cam, rect))
+        targets.append((cam, rect, int(site)))
         top += int(view.height)
     setattr(env.unwrapped, VIEWS_ATTR, tuple(targets))
+
+
+def _site_names(model: Any) -> str:
+    import mujoco
+
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, i) for i in range(model.nsite)]
+    return ", ".join(n for n in names if n) or "none"
 
 
 def _draw(env: Any, segmentation: bool = False) -> tuple[Any, np.ndarray]:
@@ -91,7 +106,9 @@ def _draw(env: Any, segmentation: bool = False) -> tuple[Any, np.ndarray]:
     try:
         for f in flags:
             v.scn.flags[f] = int(segmentation)
-        for cam, rect in views or ((v.cam, v.viewport),):
+        for cam, rect, site in views or ((v.cam, v.viewport, -1),):
+            if site >= 0:
+                cam.lookat[:] = v.data.site_xpos[site]  # after _render_callback moved it
             mujoco.mjv_updateScene(
                 v.model, v.data, v.vopt, v.pert, cam, mujoco.mjtCatBit.mjCAT_ALL, v.scn
             )
