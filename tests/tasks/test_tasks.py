@@ -17,9 +17,10 @@ def test_unknown_task_names_closest():
 
 
 def test_four_builtin_tasks():
-    # the paper's four, and Fetch through two stacked views (fixed, or following the goal)
+    # the paper's four; Fetch through two stacked views (fixed, or following the goal) and
+    # Reacher through a camera that follows its target
     assert set(ALL) == {"pendulum", "reacher", "pusher", "fetch-reach", "fetch-reach-2v",
-                        "fetch-reach-goal"}
+                        "fetch-reach-goal", "reacher-goal"}
     assert get_task("pendulum").threshold == 0.15
     for name in ("reacher", "pusher", "fetch-reach"):
         assert get_task(name).threshold == 0.01
@@ -333,7 +334,19 @@ def test_a_tracking_camera_keeps_the_goal_at_the_centre_of_each_view():
     # records round-trip; an untracked camera's dict has no track key
     assert CameraSpec.from_dict(tracked.camera.to_dict()) == tracked.camera
     assert "track" not in fixed.camera.views[0].to_dict()
+    # one view alone can follow a body: Reacher's target stays at the frame's centre
+    reacher = get_task("reacher-goal")
+    centres = []
+    for seed in seeds:
+        env = reacher.make_env()
+        env.reset(seed=seed)
+        frame = render_rgb(env).astype(int)
+        env.close()
+        red = (frame[..., 0] - frame[..., 2] > 60) & (frame[..., 0] > 120)
+        rows, cols = np.nonzero(red)
+        centres.append((rows.mean(), cols.mean()))
+    assert np.abs(np.asarray(centres) - [79.5, 79.5]).max() < 1.5, centres
     bad = dataclasses.replace(tracked, camera=dataclasses.replace(
         tracked.camera.views[0], track="no-such-site", height=160))
-    with pytest.raises(ConfigError, match=r"'no-such-site'.*target0"):
+    with pytest.raises(ConfigError, match=r"'no-such-site'.*sites: .*target0.*bodies: "):
         bad.make_env()

@@ -145,6 +145,15 @@ FETCH_GOAL_VIEWS = CameraSpec.stacked(
                height=IMAGE_SIZE // 2, track="target0"),
 )
 
+# Reacher from above, following the target at 0.4 m (4.8 px per cm, against 3.1 for
+# REACHER_CAMERA), with the target drawn through what covers it (Task.xray): a fingertip on
+# the target shows a red-tinted fingertip at the centre, a link over it a red disc on the
+# link, where the paper's view shows "target covered" for both (README, Tasks).
+REACHER_GOAL_CAMERA = CameraSpec(
+    distance=0.4, azimuth=90.0, elevation=-90.0, lookat=(0.0, 0.0, 0.0), name="reacher-goal",
+    track="target",
+)
+
 BUILTIN_TASKS: tuple[Task, ...] = (
     Task(
         name="pendulum",
@@ -198,6 +207,9 @@ BUILTIN_TASKS += (
     # fetch-reach's): a visual reward is far harder to exploit through it (README, Tasks)
     dataclasses.replace(_FETCH, name="fetch-reach-2v", camera=FETCH_TWO_VIEWS,
                         hyperparams_task="fetch-reach"),
+    # Reacher through REACHER_GOAL_CAMERA, the target drawn through the arm (beyond the paper)
+    dataclasses.replace(BUILTIN_TASKS[1], name="reacher-goal", camera=REACHER_GOAL_CAMERA,
+                        xray=True, hyperparams_task="reacher"),
     # the same through FETCH_GOAL_VIEWS: two views that follow the goal (beyond the paper)
     dataclasses.replace(_FETCH, name="fetch-reach-goal", camera=FETCH_GOAL_VIEWS,
                         hyperparams_task="fetch-reach"),

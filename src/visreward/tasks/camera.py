@@ -24,8 +24,8 @@ class CameraSpec:
             (each as wide as the frame, their heights adding up to its height), so that one
             frame shows the scene from several sides; the camera's own pose is then the
             first view's. Build one with :meth:`stacked`.
-        track: when given, the name of a MuJoCo site that the camera follows: before each
-            frame, ``lookat`` is set to the site's current position (e.g. a goal marker that
+        track: when given, the name of a MuJoCo site (or else body) that the camera
+            follows: before each frame, ``lookat`` is set to its current position (e.g. a goal marker that
             moves every episode), so the camera keeps its distance and direction to it.
             ``lookat`` is then only the pose before the first frame.
     """
@@ -50,7 +50,7 @@ class CameraSpec:
         if self.width <= 0 or self.height <= 0:
             raise ValueError(f"camera size must be positive, got {self.width}x{self.height}")
         if self.track is not None and not self.track:
-            raise ValueError("camera track must name a MuJoCo site, got ''")
+            raise ValueError("camera track must name a MuJoCo site or body, got ''")
         if self.views:
             if self.track is not None:
                 raise ValueError("a stacked camera cannot track a site; its views can")
@@ -85,7 +85,7 @@ class CameraSpec:
 
     @property
     def tracks(self) -> bool:
-        """Whether this camera, or one of its views, follows a site."""
+        """Whether this camera, or one of its views, follows a site or body."""
         return self.track is not None or any(v.track is not None for v in self.views)
 
     def mujoco_config(self) -> dict[str, Any]:

@@ -60,8 +60,8 @@ VIEWS_ATTR = "_visreward_views"
 def enable_views(env: Any, views: Any) -> None:
     """Draw every frame of ``env`` as ``views`` (``CameraSpec`` s) stacked from top to
     bottom: each view is rendered into its own strip of the frame's viewport, with its own
-    aspect ratio, and the frame is read back once. A view with a ``track`` site looks at
-    that site's current position in every frame (one view alone may track, too)."""
+    aspect ratio, and the frame is read back once. A view with a ``track`` site or body looks
+    at its current position in every frame (one view alone may track, too)."""
     import mujoco
 
     model = env.unwrapped.model
@@ -71,24 +71,33 @@ def enable_views(env: Any, views: Any) -> None:
         cam = mujoco.MjvCamera()
         for key, value in view.mujoco_config().items():  # the pose gymnasium's camera gets
             setattr(cam, key, value)
-        site = -1
+        follow: tuple[str, int] | None = None
         if view.track is not None:
-            site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, view.track)
-            if site < 0:
-                raise ConfigError(f"camera {view.name!r} tracks site {view.track!r}, which "
-                                  f"the model has not (sites: {_site_names(model)})")
+            for kind, obj in (("site", mujoco.mjtObj.mjOBJ_SITE),
+                              ("body", mujoco.mjtObj.mjOBJ_BODY)):
+                oid = mujoco.mj_name2id(model, obj, view.track)
+                if oid >= 0:
+                    follow = (kind, int(oid))
+                    break
+            else:
+                raise ConfigError(
+                    f"camera {view.name!r} tracks {view.track!r}, which is neither a site nor "
+                    f"a body of the model (sites: {_names(model, 'site')}; bodies: "
+                    f"{_names(model, 'body')})")
         # GL's rows count from the bottom; the frame is flipped after it is read back
         rect = mujoco.MjrRect(0, total - top - int(view.height), int(view.width),
                               int(view.height))
-        targets.append((cam, rect, int(site)))
+        targets.append((cam, rect, follow))
         top += int(view.height)
     setattr(env.unwrapped, VIEWS_ATTR, tuple(targets))
 
 
-def _site_names(model: Any) -> str:
+def _names(model: Any, kind: str) -> str:
     import mujoco
 
-    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, i) for i in range(model.nsite)]
+    obj, count = {"site": (mujoco.mjtObj.mjOBJ_SITE, model.nsite),
+                  "body": (mujoco.mjtObj.mjOBJ_BODY, model.nbody)}[kind]
+    names = [mujoco.mj_id2name(model, obj, i) for i in range(count)]
     return ", ".join(n for n in names if n) or "none"
 
 
@@ -106,9 +115,10 @@ def _draw(env: Any, segmentation: bool = False) -> tuple[Any, np.ndarray]:
     try:
         for f in flags:
             v.scn.flags[f] = int(segmentation)
-        for cam, rect, site in views or ((v.cam, v.viewport, -1),):
-            if site >= 0:
-                cam.lookat[:] = v.data.site_xpos[site]  # after _render_callback moved it
+        for cam, rect, follow in views or ((v.cam, v.viewport, None),):
+            if follow is not None:  # where the site or body is now (after _render_callback)
+                kind, oid = follow
+                cam.lookat[:] = (v.data.site_xpos if kind == "site" else v.data.xpos)[oid]
             mujoco.mjv_updateScene(
                 v.model, v.data, v.vopt, v.pert, cam, mujoco.mjtCatBit.mjCAT_ALL, v.scn
             )
