@@ -17,7 +17,7 @@ from visreward.classifiers import (
 from visreward.demos.dataset import DemoDataset
 from visreward.errors import ConfigError, DatasetError
 
-from .helpers import FAST_TRAIN, TINY_FAST, make_dataset
+from .helpers import FAST_TRAIN, TINY_FAST, TINY_TCNN, make_dataset
 
 
 def test_tcnn_learns_bright_square(tiny_tcnn: tuple[SuccessClassifier, TrainHistory],
@@ -125,3 +125,24 @@ def test_ignore_band_leaves_out_near_threshold_failures(train_ds: DemoDataset) -
         train_classifier(train_ds, TINY_FAST, **{**FAST_TRAIN, "epochs": 1}, ignore_band=3)
     with pytest.raises(ConfigError, match="ignore_band must be"):
         train_classifier(ds, TINY_FAST, ignore_band=0.5)
+
+
+def test_progress_target_completion_regresses_the_approach(train_ds: DemoDataset,
+                                                           test_ds: DemoDataset) -> None:
+    """progress_target='completion': the head learns min(t / k, 1) (k: the first success
+    frame; 0 in episodes without one), it is recorded, and scoring compares the head with
+    that target; an unknown target is one clear error naming the allowed ones."""
+    from visreward.classifiers.data import completion_progress
+
+    clf, _ = train_classifier(train_ds, TINY_TCNN, seed=0, **FAST_TRAIN,
+                              progress_target="completion")
+    assert clf.metadata["train_config"]["progress_target"] == "completion"
+    fs = test_ds.frame_set()
+    target = completion_progress(fs.success, fs.episode)
+    assert not np.allclose(target, fs.progress)  # not the paper's clock
+    pred = clf.predict_progress(fs.frames)
+    mae = evaluate_classifier(clf, test_ds)["progress_mae"]
+    assert mae == pytest.approx(float(np.abs(pred - target).mean()), rel=1e-5)
+    assert mae < float(np.abs(pred - fs.progress).mean())  # it learned completion, not time
+    with pytest.raises(ConfigError, match=r"progress_target must be one of time, completion"):
+        train_classifier(train_ds, TINY_TCNN, progress_target="distance")

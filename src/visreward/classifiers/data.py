@@ -142,3 +142,35 @@ def synthetic_dataset(n_episodes: int = 10, length: int = 100, *, seed: int = 0,
             sparse=success.astype(np.float32), seed=seed * 100_003 + i))
     return DemoDataset(episodes=tuple(episodes), task={"name": task, "camera": camera},
                        seed=seed)
+
+
+PROGRESS_TARGETS = ("time", "completion")
+"""What the progress head regresses (a training option, ``progress_target``)."""
+
+
+def completion_progress(success: np.ndarray, episode: np.ndarray) -> np.ndarray:
+    """Task completion per frame, from the success labels alone: in each episode (frames in
+    order, grouped by ``episode``), ``min(t / k, 1)`` where ``k`` is the index of its first
+    success frame (1 from there on), and 0 for every frame of an episode with no success.
+
+    Unlike the paper's ``t / (length - 1)``, this rises only while the task is being done,
+    so on an expert's approach it grows as the gap to the goal closes (used by
+    ``visual-progress``; see the README).
+
+    >>> p = completion_progress(np.array([0, 0, 0, 1, 1, 0, 0]), np.array([0, 0, 0, 0, 0, 1, 1]))
+    >>> [round(float(v), 3) for v in p]
+    [0.0, 0.333, 0.667, 1.0, 1.0, 0.0, 0.0]
+    """
+    success = np.asarray(success, dtype=bool)
+    episode = np.asarray(episode)
+    out = np.zeros(len(success), dtype=np.float32)
+    for ep in np.unique(episode):
+        idx = np.flatnonzero(episode == ep)
+        hits = np.flatnonzero(success[idx])
+        if hits.size == 0:
+            continue
+        k = int(hits[0])
+        t = np.arange(len(idx), dtype=np.float64)
+        out[idx] = np.minimum(t / k, 1.0) if k > 0 else 1.0
+    return out
+

@@ -118,8 +118,13 @@ def evaluate_classifier(clf: SuccessClassifier, ds: DemoDataset, *,
     fs = ds.frame_set(kinds)
     prob = clf.predict(fs.frames)
     out: dict[str, Any] = dict(classification_metrics(fs.success, prob, clf.threshold))
-    if clf.has_progress:
-        out["progress_mae"] = float(np.abs(clf.predict_progress(fs.frames) - fs.progress).mean())
+    if clf.has_progress:  # against the target the head was trained on
+        target = fs.progress
+        if clf.metadata.get("train_config", {}).get("progress_target") == "completion":
+            from visreward.classifiers.data import completion_progress
+
+            target = completion_progress(fs.success, fs.episode)
+        out["progress_mae"] = float(np.abs(clf.predict_progress(fs.frames) - target).mean())
     out.update(task=ds.task_name, arch=clf.arch, episodes=len(np.unique(fs.episode)),
                data_sha256=ds.fingerprint())
     return out

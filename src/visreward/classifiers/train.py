@@ -14,6 +14,7 @@ multiply-add ``cnn``/``tcnn`` train on 10 demos x 100 frames in about 1 to 2 min
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import time
 import warnings
@@ -30,9 +31,11 @@ from tqdm.auto import tqdm
 
 from visreward.classifiers.api import SuccessClassifier
 from visreward.classifiers.data import (
+    PROGRESS_TARGETS,
     Batches,
     augment_batch,
     class_balance_weight,
+    completion_progress,
     split_by_episode,
 )
 from visreward.classifiers.engines import torch_threads
@@ -68,6 +71,11 @@ class TrainConfig:
             load, so it is off unless asked for; ``epochs`` and ``patience`` bound the time.
         num_threads: PyTorch threads while training (``None``: keep the current count).
         kinds: episode kinds to train on (``None``: all).
+        progress_target: what the progress head regresses: ``"time"``, the paper's
+            ``t / (length - 1)``, or ``"completion"``, ``min(t / k, 1)`` with ``k`` the
+            episode's first success frame and 0 in episodes without one
+            (:func:`~visreward.classifiers.data.completion_progress`), which grows with the
+            approach to the goal rather than with the clock.
         ignore_band: leave out of training the failure frames whose oracle measure is below
             ``ignore_band`` times the task's success threshold (e.g. 3: Fetch's frames 1 to
             3 cm from the goal, which look like its successes within a pixel or two); 0,
@@ -93,6 +101,7 @@ class TrainConfig:
     num_threads: int | None = None
     kinds: tuple[str, ...] | None = None
     ignore_band: float = 0.0
+    progress_target: str = "time"
     progress_bar: bool = True
 
     def __post_init__(self) -> None:
@@ -101,6 +110,9 @@ class TrainConfig:
         if not (self.lr > 0 and (self.max_minutes is None or self.max_minutes > 0)
                 and self.progress_weight >= 0):
             raise ConfigError("lr and max_minutes must be > 0, progress_weight >= 0")
+        if self.progress_target not in PROGRESS_TARGETS:
+            raise ConfigError(f"progress_target must be one of {', '.join(PROGRESS_TARGETS)}, "
+                              f"got {self.progress_target!r}")
         if isinstance(self.pos_weight, str) and self.pos_weight != "balanced":
             raise ConfigError(f"pos_weight must be None, 'balanced' or a number, "
                               f"got {self.pos_weight!r}")
@@ -234,6 +246,8 @@ def train_classifier(train: DemoDataset, arch: str | ArchConfig = "tcnn", *,
         raise DatasetError(f"architecture {arch_name!r} takes ({s}, {s}, 3) frames, the "
                            f"dataset has {train.image_shape}")
     fs = train.frame_set(cfg.kinds)
+    if cfg.progress_target == "completion":
+        fs = dataclasses.replace(fs, progress=completion_progress(fs.success, fs.episode))
     ignored = 0
     if cfg.ignore_band:
         keep = _outside_band(train, cfg.kinds, fs.success, cfg.ignore_band)

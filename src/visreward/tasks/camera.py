@@ -25,8 +25,9 @@ class CameraSpec:
             frame shows the scene from several sides; the camera's own pose is then the
             first view's. Build one with :meth:`stacked`.
         track: when given, the name of a MuJoCo site (or else body) that the camera
-            follows: before each frame, ``lookat`` is set to its current position (e.g. a goal marker that
-            moves every episode), so the camera keeps its distance and direction to it.
+            follows: before each frame, ``lookat`` is set to its current position (e.g. a
+            goal marker that moves every episode), so the camera keeps its distance and
+            direction to it.
             ``lookat`` is then only the pose before the first frame.
     """
 
