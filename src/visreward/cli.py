@@ -73,7 +73,7 @@ def _cmd_demos_collect(args: argparse.Namespace) -> int:
     out = _writable_target(args.out)
     ds = collect(
         task, args.episodes, args.seed, random_episodes=args.random, noisy_episodes=args.noisy,
-        wander_episodes=args.wander,
+        wander_episodes=args.wander, slow_episodes=args.slow,
     )
     save_dataset(ds, out)
     experts = [e for e in ds.episodes if e.kind == "expert"]
@@ -402,6 +402,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--noisy", type=_nonneg_int, default=0, help="extra noisy-expert episodes")
     c.add_argument("--wander", type=_nonneg_int, default=0,
                    help="extra episodes of random actions held 10 steps each")
+    c.add_argument("--slow", type=_nonneg_int, default=0,
+                   help="extra slow-expert episodes (the expert's actions scaled by 0.1-0.3)")
     c.add_argument("--threshold", type=float, default=None, help="override the success threshold")
     c.add_argument("--out", required=True, help="output .h5 file")
     c.set_defaults(func=_cmd_demos_collect)

@@ -140,3 +140,28 @@ def test_cli_errors_leave_no_file(tmp_path, capsys):
     assert [p.name for p in tmp_path.iterdir()] == ["afile"]
     with pytest.raises(SystemExit):
         main(["demos", "collect", "--task", "pendulum", "--episodes", "-3", "--out", "x.h5"])
+
+
+def test_slow_expert_episodes_take_longer_to_the_goal_and_round_trip(tmp_path):
+    """slow-expert episodes run the expert with every action scaled by one factor drawn
+    from the episode's seed: the same approach over more frames; recorded in the config,
+    saved and read back with their kind, reproducible."""
+    from visreward.demos.collect import SLOW_EXPERT_SCALES
+
+    task = get_task("fetch-reach")
+    ds = collect(task, 2, seed=3, slow_episodes=2, progress=False)
+    assert [e.kind for e in ds.episodes] == ["expert", "expert", "slow-expert", "slow-expert"]
+    assert ds.config["slow_episodes"] == 2
+    assert tuple(ds.config["slow_scales"]) == SLOW_EXPERT_SCALES
+    first = [int(np.argmax(e.success)) if e.success.any() else 100 for e in ds.episodes]
+    assert max(first[:2]) < min(first[2:]), first  # slower to the goal than any expert
+    hi = SLOW_EXPERT_SCALES[1]
+    for e in ds.episodes[2:]:
+        assert np.abs(e.actions).max() <= hi + 1e-6 and e.episode_success
+    save_dataset(ds, tmp_path / "s.h5")
+    assert [e.kind for e in load_dataset(tmp_path / "s.h5").episodes] == [
+        e.kind for e in ds.episodes]
+    again = collect(task, 2, seed=3, slow_episodes=2, progress=False)
+    np.testing.assert_array_equal(again.episodes[3].actions, ds.episodes[3].actions)
+    assert "slow_episodes" not in collect(get_task("pendulum"), 1, seed=7,
+                                          progress=False).config

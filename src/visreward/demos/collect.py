@@ -25,6 +25,9 @@ TEST_SEED = 1_000_000
 """Base seed of the test demonstrations: disjoint from the training seeds."""
 NOISY_EXPERT_NOISE = 0.5
 """Action-noise scale (fraction of the action range) of the noisy-expert negatives."""
+SLOW_EXPERT_SCALES = (0.1, 0.3)
+"""Range of the factor that a ``slow-expert`` episode scales the expert's every action by
+(drawn once per episode from its seed): the same approach, over many more frames."""
 WANDER_HOLD = 10
 """Steps each random action of a ``wander`` episode is held: a held action carries the robot
 to its workspace's edges (fresh random actions each step only jitter it about its start),
@@ -44,7 +47,8 @@ def record_episode(
 ) -> Episode:
     """Run one seeded episode of ``task`` in ``env`` and record it.
 
-    ``kind`` selects the policy: "expert", "noisy-expert", "random" or "wander" (random
+    ``kind`` selects the policy: "expert", "noisy-expert", "slow-expert" (the expert's
+    actions scaled down, see :data:`SLOW_EXPERT_SCALES`), "random" or "wander" (random
     actions each held :data:`WANDER_HOLD` steps); ``policy`` (env, obs) -> action overrides
     it (e.g. a trained agent).
     """
@@ -70,10 +74,12 @@ def record_episode(
         expert = task.expert()
         if kind == "noisy-expert" and hasattr(expert, "noise"):
             expert.noise = NOISY_EXPERT_NOISE
-        expert.reset(env.unwrapped, np.random.default_rng(seed))
+        rng = np.random.default_rng(seed)
+        expert.reset(env.unwrapped, rng)
+        scale = float(rng.uniform(*SLOW_EXPERT_SCALES)) if kind == "slow-expert" else 1.0
 
         def act(e: gym.Env, o: Any) -> np.ndarray:
-            return expert.act(e.unwrapped, o)
+            return scale * np.asarray(expert.act(e.unwrapped, o))
 
     frames, measures, states, actions = [], [], [], []
     for _ in range(task.episode_steps):
@@ -111,15 +117,18 @@ def collect(
     random_episodes: int = 0,
     noisy_episodes: int = 0,
     wander_episodes: int = 0,
+    slow_episodes: int = 0,
     progress: bool = True,
 ) -> DemoDataset:
     """Record ``episodes`` expert episodes (seeds ``seed``, ``seed + 1``, ...), then the
-    optional negatives (noisy-expert, random, wander), each marked with its kind."""
+    optional extra episodes (noisy-expert, random, wander, slow-expert), each marked with
+    its kind."""
     for name, n, low in (
         ("episodes", episodes, 1),
         ("random_episodes", random_episodes, 0),
         ("noisy_episodes", noisy_episodes, 0),
         ("wander_episodes", wander_episodes, 0),
+        ("slow_episodes", slow_episodes, 0),
     ):
         if not isinstance(n, int) or n < low:
             raise ConfigError(f"{name} must be an integer >= {low}, got {n!r}")
@@ -129,6 +138,8 @@ def collect(
         + [("random", seed + episodes + noisy_episodes + i) for i in range(random_episodes)]
         + [("wander", seed + episodes + noisy_episodes + random_episodes + i)
            for i in range(wander_episodes)]
+        + [("slow-expert", seed + episodes + noisy_episodes + random_episodes
+            + wander_episodes + i) for i in range(slow_episodes)]
     )
     env = task.make_env(render=True)
     recorded = []
@@ -153,5 +164,7 @@ def collect(
             "noisy_noise": NOISY_EXPERT_NOISE,
             **({"wander_episodes": wander_episodes, "wander_hold": WANDER_HOLD}
                if wander_episodes else {}),
+            **({"slow_episodes": slow_episodes, "slow_scales": list(SLOW_EXPERT_SCALES)}
+               if slow_episodes else {}),
         },
     )

@@ -7,7 +7,8 @@ Layout of a file (``FORMAT_NAME``, version 1 or 2, see below)::
                            labelled (bool; absent in older files: True)
     /data                  attrs: total (frames), num_episodes
     /data/demo_0           attrs: seed (-1: none), kind ("expert" | "random" |
-                                  "noisy-expert" | "wander" | "recorded"), success (episode-level),
+                                  "noisy-expert" | "wander" | "slow-expert" |
+                                  "recorded"), success (episode-level),
                                   length (episode length), name (optional, e.g. a video's
                                   file name; absent: "demo_<i>")
         frames     (T, H, W, 3) uint8   RGB after each step (the state the step produced)
@@ -21,7 +22,7 @@ Layout of a file (``FORMAT_NAME``, version 1 or 2, see below)::
         dense      (T,) float32         oracle dense reward                 [oracle]
         sparse     (T,) float32         oracle sparse reward                [oracle]
 
-Versions: a simulator episode (kinds "expert", "random", "noisy-expert", "wander") holds
+Versions: a simulator episode (kinds in SIMULATOR_KINDS) holds
 every array. A ``recorded`` episode (``visreward demos import``: a real robot's videos or
 frames) has no simulator, so its ``[oracle]`` arrays are absent (``None`` on
 :class:`Episode`); such a dataset's ``task`` says ``"source": "recorded"`` and ``"camera":
@@ -52,7 +53,7 @@ FORMAT_NAME = "visreward-demos"
 FORMAT_VERSION = 2
 """The newest version; :data:`READ_VERSIONS` are read."""
 READ_VERSIONS = (1, 2)
-SIMULATOR_KINDS = ("expert", "random", "noisy-expert", "wander")
+SIMULATOR_KINDS = ("expert", "random", "noisy-expert", "wander", "slow-expert")
 RECORDED = "recorded"
 """The kind of an episode recorded outside a simulator (and a dataset ``task``'s source)."""
 EPISODE_KINDS = (*SIMULATOR_KINDS, RECORDED)
