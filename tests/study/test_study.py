@@ -208,7 +208,7 @@ def test_a_moved_study_keeps_its_finished_visual_runs(tmp_path):
 
 
 def test_demos_wander_joins_the_demo_digest_only_when_used():
-    """A study without wander negatives keeps its demo digests (so its demos, classifiers
+    """A study without wander negatives (or slow-expert episodes) keeps its demo digests (so its demos, classifiers
     and runs are not redone); with them the training demos' digest changes."""
     from visreward.study.runner import _demo_digests
 
@@ -221,6 +221,12 @@ def test_demos_wander_joins_the_demo_digest_only_when_used():
     assert after["test"] == before["test"]
     with pytest.raises(ConfigError, match="demos_wander must be an integer >= 0, got -1"):
         parse_config({**ok, "demos_wander": -1})
+    slow = dict(_demo_digests(parse_config({**ok, "demos_wander": 3, "demos_slow": 4}),
+                              "pendulum"))
+    assert slow["train"] == "pendulum:train:10:0:random2:noisy0:wander3:slow4"
+    assert slow["test"] == before["test"]
+    with pytest.raises(ConfigError, match="demos_slow must be an integer >= 0, got -2"):
+        parse_config({**ok, "demos_slow": -2})
 
 
 def test_a_refining_runs_digest_covers_the_refine_settings(tmp_path, monkeypatch):

@@ -41,6 +41,9 @@ class StudyConfig:
         demos_train, demos_test: expert demonstrations per task (paper: 10 and 10).
         demos_wander: extra episodes of random actions held 10 steps each (the robot
             travels to its workspace's edges), added as negatives like demos_random.
+        demos_slow: extra slow-expert episodes (the expert's actions scaled down: the same
+            approach over more frames), which give ``progress_target: completion`` its
+            graded frames; 0 in the paper.
         demos_random, demos_noisy: extra random-action and noisy-expert episodes added to the
             training demonstrations as (oracle-labelled) negatives; 0 in the paper.
         classifier_train: options passed to ``train_classifier`` (epochs, ...).
@@ -78,6 +81,7 @@ class StudyConfig:
     demos_random: int = 0
     demos_noisy: int = 0
     demos_wander: int = 0
+    demos_slow: int = 0
     classifier_train: dict[str, Any] = field(default_factory=dict)
     overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
     backend: str = "local"
@@ -201,7 +205,7 @@ def _check(c: StudyConfig) -> list[str]:
         v = getattr(c, key)
         if not _is_int(v) or v < 1:
             errors.append(f"{key} must be a positive integer, got {v!r}")
-    for key in ("demos_random", "demos_noisy", "demos_wander", "max_retries"):
+    for key in ("demos_random", "demos_noisy", "demos_wander", "demos_slow", "max_retries"):
         v = getattr(c, key)
         if not _is_int(v) or v < 0:
             errors.append(f"{key} must be an integer >= 0, got {v!r}")

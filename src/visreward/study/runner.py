@@ -76,22 +76,24 @@ def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
     return specs
 
 
-def _demo_plan(cfg: StudyConfig, task: str) -> list[tuple[str, int, int, int, int, int, str]]:
-    """``(split, experts, seed, random, noisy, wander, digest)`` of the task's two demo
-    sets."""
+def _demo_plan(cfg: StudyConfig, task: str) -> list[tuple[str, int, int, dict[str, int], str]]:
+    """``(split, experts, seed, extra episodes, digest)`` of the task's two demo sets; the
+    extra episodes are ``collect``'s keyword counts (random, noisy, wander, slow)."""
     from visreward.demos.collect import TEST_SEED, TRAIN_SEED
     from visreward.tasks import get_task
 
     rev = get_task(task).revision_tag
     out = []
-    for split, n, seed, rnd, noisy, wander in (
+    for split, n, seed, rnd, noisy, wander, slow in (
         ("train", cfg.demos_train, TRAIN_SEED, cfg.demos_random, cfg.demos_noisy,
-         cfg.demos_wander),
-        ("test", cfg.demos_test, TEST_SEED, 0, 0, 0),
+         cfg.demos_wander, cfg.demos_slow),
+        ("test", cfg.demos_test, TEST_SEED, 0, 0, 0, 0),
     ):
-        # wander only where used, so the digests of studies without it stay as they were
-        w = f":wander{wander}" if wander else ""
-        out.append((split, n, seed, rnd, noisy, wander,
+        # wander and slow only where used, so the digests of studies without them stay
+        w = (f":wander{wander}" if wander else "") + (f":slow{slow}" if slow else "")
+        extra = {"random_episodes": rnd, "noisy_episodes": noisy, "wander_episodes": wander,
+                 "slow_episodes": slow}
+        out.append((split, n, seed, extra,
                     f"{task}:{split}:{n}:{seed}:random{rnd}:noisy{noisy}{w}{rev}"))
     return out
 
@@ -126,19 +128,19 @@ def stage_demos(cfg: StudyConfig, store: Store) -> None:
     from visreward.tasks import get_task
 
     for task in cfg.tasks:
-        for split, n, seed, rnd, noisy, wander, digest in _demo_plan(cfg, task):
+        for split, n, seed, extra, digest in _demo_plan(cfg, task):
             path = store.demos(task, split)
             if store.matches(path, digest):
                 _log(f"demos {task}/{split}: up to date, skipped")
                 continue
             path.parent.mkdir(parents=True, exist_ok=True)
-            ds = collect(get_task(task), n, seed, random_episodes=rnd, noisy_episodes=noisy,
-                         wander_episodes=wander)
+            ds = collect(get_task(task), n, seed, progress=True, **extra)
             save_dataset(ds, path)
             store.stamp(path, digest)
             _log(
-                f"demos {task}/{split}: {n} expert + {rnd} random + {noisy} noisy-expert + "
-                f"{wander} wander episodes -> {path}"
+                f"demos {task}/{split}: {n} expert + {extra['random_episodes']} random + "
+                f"{extra['noisy_episodes']} noisy-expert + {extra['wander_episodes']} wander + "
+                f"{extra['slow_episodes']} slow-expert episodes -> {path}"
             )
 
 
