@@ -208,8 +208,9 @@ def test_a_moved_study_keeps_its_finished_visual_runs(tmp_path):
 
 
 def test_demos_wander_joins_the_demo_digest_only_when_used():
-    """A study without wander negatives (or slow-expert episodes) keeps its demo digests (so its demos, classifiers
-    and runs are not redone); with them the training demos' digest changes."""
+    """A study without wander negatives (or slow-expert episodes) keeps its demo digests
+    (so its demos, classifiers and runs are not redone); with them the training demos'
+    digest changes."""
     from visreward.study.runner import _demo_digests
 
     ok = {"name": "x", "tasks": ["pendulum"], "algorithms": ["sac"], "rewards": ["dense"],

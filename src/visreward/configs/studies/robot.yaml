@@ -20,6 +20,12 @@
 # visual runs slower), plus ~1 min of evaluation per run. Reacher was 100k before its
 # entry was tuned.
 #
+# Before running it, read the README's "Views that follow the goal" (session 13): through
+# fetch-reach-goal no success head was exploited (agreement 0.997 to 1.000), but no visual
+# run succeeded at 20k either: that view's P is too sharp to learn from, and its graded
+# progress head (progress_target: completion, with demos_slow) was exploited on unseen
+# frames. This preset still runs the paper's views.
+#
 # The Fetch classifier is trained on 10 expert and 10 random episodes, without noisy-expert
 # negatives: those end 1 to 3 cm from the goal, 2 to 6 px from its successes, and a T-CNN
 # trained on them recalls 0.37 of the test successes (0.64 without them, precision 0.998).
