@@ -60,7 +60,7 @@ def _measure_from_obs(name, obs):
     """Table 1's measure from a Gymnasium observation (not from the simulator state)."""
     if name == "pendulum":  # [cos phi, sin phi, phi dot]
         return abs(float(np.arctan2(obs[1], obs[0])))
-    if name == "reacher":  # [..., fingertip - target (x, y)]
+    if name.startswith("reacher"):  # [..., fingertip - target (x, y)]
         return float(np.linalg.norm(obs[8:10]))
     if name == "pusher":  # [qpos 7, qvel 7, tips_arm, object, goal (x, y, z each)]
         return float(np.linalg.norm(obs[17:19] - obs[20:22]))
