@@ -56,10 +56,12 @@ _nonneg_int = _int_at_least(0)
 def _cmd_tasks(args: argparse.Namespace) -> int:
     from visreward.tasks import TASKS
 
+    width = max(len(name) for name in TASKS)
     for name in TASKS:
         t = TASKS.get(name)
         cam = t.camera.name if t.camera else "2d"
-        print(f"{name:12s} {t.env_id:14s} success: {t.measure_name} < {t.threshold}  camera: {cam}")
+        print(f"{name:{width}s} {t.env_id:14s} success: {t.measure_name} < {t.threshold}  "
+              f"camera: {cam}")
     return 0
 
 
