@@ -174,3 +174,14 @@ def completion_progress(success: np.ndarray, episode: np.ndarray) -> np.ndarray:
         out[idx] = np.minimum(t / k, 1.0) if k > 0 else 1.0
     return out
 
+
+def progress_targets(fs: FrameSet, target: str) -> np.ndarray:
+    """The progress head's regression target over ``fs`` for a ``progress_target`` option:
+    the recorded ``t / (length - 1)`` (``"time"``) or :func:`completion_progress`."""
+    if target == "completion":
+        return completion_progress(fs.success, fs.episode)
+    if target == "time":
+        return fs.progress
+    raise ConfigError(f"progress_target must be one of {', '.join(PROGRESS_TARGETS)}, "
+                      f"got {target!r}")
+

@@ -119,11 +119,10 @@ def evaluate_classifier(clf: SuccessClassifier, ds: DemoDataset, *,
     prob = clf.predict(fs.frames)
     out: dict[str, Any] = dict(classification_metrics(fs.success, prob, clf.threshold))
     if clf.has_progress:  # against the target the head was trained on
-        target = fs.progress
-        if clf.metadata.get("train_config", {}).get("progress_target") == "completion":
-            from visreward.classifiers.data import completion_progress
+        from visreward.classifiers.data import progress_targets
 
-            target = completion_progress(fs.success, fs.episode)
+        trained_on = clf.metadata.get("train_config", {}).get("progress_target", "time")
+        target = progress_targets(fs, trained_on)
         out["progress_mae"] = float(np.abs(clf.predict_progress(fs.frames) - target).mean())
     out.update(task=ds.task_name, arch=clf.arch, episodes=len(np.unique(fs.episode)),
                data_sha256=ds.fingerprint())

@@ -35,7 +35,7 @@ from visreward.classifiers.data import (
     Batches,
     augment_batch,
     class_balance_weight,
-    completion_progress,
+    progress_targets,
     split_by_episode,
 )
 from visreward.classifiers.engines import torch_threads
@@ -246,8 +246,8 @@ def train_classifier(train: DemoDataset, arch: str | ArchConfig = "tcnn", *,
         raise DatasetError(f"architecture {arch_name!r} takes ({s}, {s}, 3) frames, the "
                            f"dataset has {train.image_shape}")
     fs = train.frame_set(cfg.kinds)
-    if cfg.progress_target == "completion":
-        fs = dataclasses.replace(fs, progress=completion_progress(fs.success, fs.episode))
+    if cfg.progress_target != "time":
+        fs = dataclasses.replace(fs, progress=progress_targets(fs, cfg.progress_target))
     ignored = 0
     if cfg.ignore_band:
         keep = _outside_band(train, cfg.kinds, fs.success, cfg.ignore_band)

@@ -132,15 +132,12 @@ def collect(
     ):
         if not isinstance(n, int) or n < low:
             raise ConfigError(f"{name} must be an integer >= {low}, got {n!r}")
-    plan = (
-        [("expert", seed + i) for i in range(episodes)]
-        + [("noisy-expert", seed + episodes + i) for i in range(noisy_episodes)]
-        + [("random", seed + episodes + noisy_episodes + i) for i in range(random_episodes)]
-        + [("wander", seed + episodes + noisy_episodes + random_episodes + i)
-           for i in range(wander_episodes)]
-        + [("slow-expert", seed + episodes + noisy_episodes + random_episodes
-            + wander_episodes + i) for i in range(slow_episodes)]
-    )
+    # one seed per episode, consecutive in this order of kinds (the order fixes the seeds)
+    counts = (("expert", episodes), ("noisy-expert", noisy_episodes),
+              ("random", random_episodes), ("wander", wander_episodes),
+              ("slow-expert", slow_episodes))
+    kinds = [kind for kind, n in counts for _ in range(n)]
+    plan = [(kind, seed + i) for i, kind in enumerate(kinds)]
     env = task.make_env(render=True)
     recorded = []
     try:

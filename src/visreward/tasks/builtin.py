@@ -202,13 +202,14 @@ BUILTIN_TASKS: tuple[Task, ...] = (
     ),
 )
 _FETCH = BUILTIN_TASKS[-1]
+_REACHER = next(t for t in BUILTIN_TASKS if t.name == "reacher")
 BUILTIN_TASKS += (
     # Fetch Reach through FETCH_TWO_VIEWS (beyond the paper; its env, goals and expert are
     # fetch-reach's): a visual reward is far harder to exploit through it (README, Tasks)
     dataclasses.replace(_FETCH, name="fetch-reach-2v", camera=FETCH_TWO_VIEWS,
                         hyperparams_task="fetch-reach"),
     # Reacher through REACHER_GOAL_CAMERA, the target drawn through the arm (beyond the paper)
-    dataclasses.replace(BUILTIN_TASKS[1], name="reacher-goal", camera=REACHER_GOAL_CAMERA,
+    dataclasses.replace(_REACHER, name="reacher-goal", camera=REACHER_GOAL_CAMERA,
                         xray=True, hyperparams_task="reacher"),
     # the same through FETCH_GOAL_VIEWS: two views that follow the goal (beyond the paper)
     dataclasses.replace(_FETCH, name="fetch-reach-goal", camera=FETCH_GOAL_VIEWS,

@@ -54,7 +54,7 @@ class CameraSpec:
             raise ValueError("camera track must name a MuJoCo site or body, got ''")
         if self.views:
             if self.track is not None:
-                raise ValueError("a stacked camera cannot track a site; its views can")
+                raise ValueError("a stacked camera cannot track a site or body; its views can")
             if any(v.views for v in self.views):
                 raise ValueError("a view of a stacked camera cannot be stacked itself")
             widths = {v.width for v in self.views}
