@@ -65,6 +65,67 @@ def test_embedding_path_matches_the_classifier_and_a_round_changes_it(demo_clf):
     np.testing.assert_allclose(clf.predict(frames), p0, atol=1e-6)  # the caller's is untouched
 
 
+def test_a_progress_refinement_trains_the_progress_head_toward_its_targets(demo_clf):
+    """With ``head="progress"`` a round fits the progress head: visited frames (VICE
+    negatives) are pulled toward 0 and the demonstrations toward their own targets."""
+    demos, path = demo_clf
+    clf = SuccessClassifier.load(path)
+    from visreward.demos.dataset import load_dataset
+
+    fs = load_dataset(demos).frame_set()
+    ref = RefinableClassifier(clf, head="progress")
+    d = DemoEmbeddings.of(ref, fs.frames, fs.success, fs.progress)
+    assert len(d.pos_target) == len(d.pos) and len(d.neg_target) == len(d.neg)
+    visited = ref.embed(fs.frames[~fs.success][::3])
+    before = ref.outputs_from_embedding(visited)["progress"]
+    np.testing.assert_allclose(before, clf.predict_progress(fs.frames[~fs.success][::3]),
+                               atol=5e-3)
+    with pytest.raises(ValueError, match="one progress target per demonstration frame"):
+        ref.fit_tail(d.pos, d.neg, np.random.default_rng(0), neg_extra=visited)
+    for _ in range(4):
+        ref.fit_tail(d.pos, d.neg, np.random.default_rng(0), neg_extra=visited,
+                     pos_target=d.pos_target, neg_target=d.neg_target)
+    after = ref.outputs_from_embedding(visited)["progress"]
+    assert np.abs(after).mean() < np.abs(before).mean()  # toward 0, the negatives' target
+    # the success refinement leaves the progress layer alone; the progress one trains it
+    names = {id(p) for p in clf.model.progress.parameters()}
+    assert not names & {id(p) for p in RefinableClassifier(clf).tail}
+    with pytest.raises(ValueError, match="no progress head"):
+        RefinableClassifier(SuccessClassifier.load(path).__class__(
+            _cnn_without_progress(), clf.metadata), head="progress")
+
+
+def _cnn_without_progress():
+    from visreward.classifiers.models import build_model
+
+    return build_model(ArchConfig(kind="cnn", widths=(4, 8), head_width=8))
+
+
+def test_visual_progress_vice_run_relabels_with_the_progress_head(tmp_path, demo_clf):
+    """A ``visual-progress`` run refines the head it reads: its buffer holds the final
+    version's progress rewards, and health.csv grades the head against the oracle."""
+    _, clf = demo_clf
+    run = tmp_path / "run"
+    s = RunSpec.from_dict({**spec(clf, "vice").to_dict(), "reward": "visual-progress"})
+    res = train_run(s, run)
+    assert res["refine"]["refine_rounds"] == 3
+    rows = _health(run)
+    assert {"mean_progress", "progress_rho"} <= set(rows[0])
+    assert all(-1 <= float(r["progress_rho"]) <= 1 for r in rows)
+    ckpt = run / "checkpoints" / "step-000000600"
+    with (ckpt / "replay_buffer.pkl").open("rb") as f:
+        rb = pickle.load(f)
+    with np.load(ckpt / STATE_FILE) as z:
+        store = z["store"]
+    final = RefinableClassifier(SuccessClassifier.load(run / "classifier.pt"), head="progress")
+    prog = final.outputs_from_embedding(store.reshape(-1, *store.shape[2:]))["progress"]
+    np.testing.assert_allclose(rb.rewards[: rb.pos].reshape(-1), np.clip(prog, 0, 1) - 1,
+                               atol=2e-2)
+    first = RefinableClassifier(SuccessClassifier.load(clf), head="progress")
+    old = first.outputs_from_embedding(store.reshape(-1, *store.shape[2:]))["progress"]
+    assert np.abs(np.clip(old, 0, 1) - np.clip(prog, 0, 1)).max() > 1e-2
+
+
 def _health(run):
     return list(csv.DictReader((run / "health.csv").open()))
 
@@ -146,9 +207,6 @@ def test_bad_refinement_input_is_refused_before_any_work(tmp_path, demo_clf):
     _, clf = demo_clf
     with pytest.raises(ConfigError, match="needs a visual reward"):
         RunSpec(task="pendulum", algo="td3", reward="dense", seed=0, steps=10, refine="vice")
-    with pytest.raises(ConfigError, match="refines the success head"):
-        RunSpec(task="pendulum", algo="td3", reward="visual-progress", seed=0, steps=10,
-                classifier=clf, refine="query")
     with pytest.raises(UnknownNameError, match="Did you mean 'vice'"):
         spec(clf, "vise")
     with pytest.raises(ConfigError, match="queries must be an integer >= 0"):

@@ -38,6 +38,10 @@ HEALTH_FIELDS = (
     "mean_visual_reward",
     "mean_success_prob",
 )
+PROGRESS_HEALTH_FIELDS = ("mean_progress", "progress_rho")
+"""Columns a run rewarded by the progress head adds: the head's mean on the interval's
+visited states and its Spearman rank correlation with the oracle's -measure there (a
+head that grades the approach ranks nearer states higher; an exploited head does not)."""
 
 
 def run_oracle_episodes(
@@ -177,21 +181,30 @@ class RewardHealth(_Periodic):
     Every ``every`` steps, writes confusion counts (visual decision vs oracle success) of the
     interval to ``health.csv``. The visual decision is ``info["success_prob"] >= threshold``:
     pass the reward classifier's own ``threshold`` (stored in its checkpoint). ``extra()``
-    gives the values of ``extra_fields`` (a refining run's own figures) for each row.
+    gives the values of ``extra_fields`` (a refining run's own figures) for each row. With
+    ``progress`` (a reward that reads the progress head), each row also has
+    :data:`PROGRESS_HEALTH_FIELDS`: the success decision alone cannot see a progress head
+    that rises far from the goal.
     """
 
     def __init__(self, path: Path, every: int, threshold: float = 0.5,
-                 extra: Any = None, extra_fields: tuple[str, ...] = ()) -> None:
+                 extra: Any = None, extra_fields: tuple[str, ...] = (),
+                 progress: bool = False) -> None:
         super().__init__(every)
         self.path = path
         self.threshold = float(threshold)
-        self.extra, self.fields = extra, (*HEALTH_FIELDS, *extra_fields)
+        self.progress = progress
+        self.extra = extra
+        self.fields = (*HEALTH_FIELDS, *(PROGRESS_HEALTH_FIELDS if progress else ()),
+                       *extra_fields)
         self._reset()
 
     def _reset(self) -> None:
         self.counts = np.zeros(4, dtype=np.int64)  # tp fp fn tn
         self.rewards: list[float] = []
         self.probs: list[float] = []
+        self.progs: list[float] = []
+        self.measures: list[float] = []
 
     def _on_step(self) -> bool:
         for info, r in zip(self.locals["infos"], self.locals["rewards"], strict=False):
@@ -201,6 +214,9 @@ class RewardHealth(_Periodic):
             self.counts[(0 if o else 1) if v else (2 if o else 3)] += 1
             self.rewards.append(float(r))
             self.probs.append(float(info["success_prob"]))
+            if self.progress:
+                self.progs.append(float(info["progress"]))
+                self.measures.append(float(info["oracle_measure"]))
         if self._due():
             self.flush()
         return True
@@ -226,10 +242,21 @@ class RewardHealth(_Periodic):
                 "agreement": (tp + tn) / n,
                 "mean_visual_reward": float(np.mean(self.rewards)),
                 "mean_success_prob": float(np.mean(self.probs)),
+                **(self._progress_row() if self.progress else {}),
             },
         )
         self.logger.record("health/agreement", (tp + tn) / n)
         self._reset()
+
+
+    def _progress_row(self) -> dict[str, float]:
+        prog, measure = np.asarray(self.progs), np.asarray(self.measures)
+        rho = float("nan")
+        if len(prog) > 2 and np.ptp(prog) > 0 and np.ptp(measure) > 0:
+            from scipy.stats import spearmanr
+
+            rho = float(spearmanr(prog, -measure)[0])
+        return {"mean_progress": float(prog.mean()), "progress_rho": round(rho, 4)}
 
 
 class Checkpoint(_Periodic):

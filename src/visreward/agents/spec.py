@@ -104,11 +104,6 @@ class RunSpec:
                 f"refine {self.refine!r} refines a classifier: it needs a visual reward, and "
                 f"{self.reward!r} is an oracle reward (use refine 'off')"
             )
-        if self.refine != "off" and reward.head != "success":
-            raise ConfigError(
-                f"refine {self.refine!r} refines the success head; reward {self.reward!r} "
-                f"reads the {reward.head} head (use visual-dense or visual-sparse)"
-            )
         if not isinstance(self.refine_every, int) or self.refine_every <= 0:
             raise ConfigError(f"refine_every must be a positive integer, got {self.refine_every!r}")
         if not isinstance(self.queries, int) or isinstance(self.queries, bool) or self.queries < 0:

@@ -47,6 +47,7 @@ from visreward.agents.spec import (
     load_classifier,
     make_vec_env,
 )
+from visreward.classifiers.data import progress_targets
 from visreward.errors import ConfigError
 from visreward.io import atomic_path, ensure_dir, remove_leftovers, write_json_atomic
 from visreward.locks import FolderLock
@@ -86,6 +87,12 @@ policy that never succeeds and passes a false "success" 7 times in 5000 frames (
 of its visual successes false, so a share of 100%) is not seeking that state."""
 
 
+PROGRESS_RHO_MIN = 0.2
+"""A run rewarded by the progress head is flagged when, with the learned reward rising, the
+head's rank correlation with -measure on the last interval's visited states is below this
+(the head no longer ranks nearer states higher where the policy goes)."""
+
+
 def health_summary(run_dir: Path) -> dict[str, Any]:
     """Agreement with the oracle overall, and an exploitation flag.
 
@@ -93,7 +100,9 @@ def health_summary(run_dir: Path) -> dict[str, Any]:
     success rate fell by more than 0.2 after its peak, or (b) in the last interval more than
     ``FALSE_SUCCESS_LIMIT`` of the states the visual reward called successes were oracle
     failures and those were at least ``FALSE_SUCCESS_MIN_FRAMES`` of the interval's frames
-    (the policy found states the classifier wrongly rewards, and keeps visiting them).
+    (the policy found states the classifier wrongly rewards, and keeps visiting them), or
+    (c) the reward reads the progress head and its ``progress_rho`` in the last interval is
+    below ``PROGRESS_RHO_MIN``.
     """
     health, curve = run_dir / "health.csv", run_dir / "curve.csv"
     if not health.exists():
@@ -118,6 +127,12 @@ def health_summary(run_dir: Path) -> dict[str, Any]:
                 and false_frames >= FALSE_SUCCESS_MIN_FRAMES):
             reasons.append(f"{false_share:.0%} of the visual successes in the last interval "
                            f"were oracle failures")
+        rho = float(last.get("progress_rho") or "nan")
+        if "progress_rho" in last:
+            out["last_progress_rho"] = rho
+        if rising and rho < PROGRESS_RHO_MIN:  # False for nan
+            reasons.append(f"the progress head's rank correlation with -measure on the last "
+                           f"interval's visited states was {rho:.2f} (< {PROGRESS_RHO_MIN})")
         if len(crows) >= 2:
             sr = [float(r["success_rate"]) for r in crows]
             peak = max(range(len(sr)), key=lambda i: sr[i])
@@ -225,8 +240,14 @@ def prepare_refinement(spec: RunSpec, classifier: FrameClassifier,
         _warn(f"the demonstrations {str(path)!r} are not the ones {spec.classifier!r} was "
               f"trained on (their fingerprints differ)")
     settings = RefineSettings.from_options(spec.refine_options)
-    clf = RefinableClassifier(classifier, settings).warm_up()
-    return Refining(clf, DemoEmbeddings.of(clf, fs.frames, fs.success), str(path), sha)
+    head = get_reward(spec.reward).head
+    progress = None
+    if head == "progress":  # the targets the progress head was trained on
+        trained_on = classifier.metadata.get("train_config", {}).get("progress_target", "time")
+        progress = progress_targets(fs, trained_on)
+    clf = RefinableClassifier(classifier, settings, head=head).warm_up()
+    return Refining(clf, DemoEmbeddings.of(clf, fs.frames, fs.success, progress), str(path),
+                    sha)
 
 
 def _check_folder(spec: RunSpec, out: Path, resume: bool) -> dict[str, Any] | None:
@@ -351,7 +372,8 @@ def _train_locked(
                         (lambda: {k: refiner.stats[k] for k in REFINE_FIELDS}))
         callbacks.append(
             RewardHealth(out / "health.csv", spec.eval_every, threshold=classifier.threshold,
-                         extra=health_extra, extra_fields=fields)
+                         extra=health_extra, extra_fields=fields,
+                         progress=get_reward(spec.reward).head == "progress")
         )
     remaining = spec.steps - start_steps
     if remaining > 0:

@@ -219,6 +219,14 @@ class CNNClassifier(_Classifier):
         head does not): what a refinement of the success decision trains."""
         return [self.head, self.success] if self.progress is None else [self.success]
 
+    def progress_tail(self) -> list[nn.Module]:
+        """The modules after :meth:`embed` that a refinement of the progress head trains:
+        the head conv and both output layers (the success layer too: it reads the same
+        conv, so a refinement of progress keeps it fitted). Needs the progress head."""
+        if self.progress is None:
+            raise ValueError("this CNN has no progress head")
+        return [self.head, self.success, self.progress]
+
     def forward(self, frames: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
         """frames (N, H, W, 3) uint8 -> (success logit (N,), progress (N,) or None)."""
         return self.from_embedding(self.embed(frames))
@@ -265,6 +273,12 @@ class TCNNClassifier(_Classifier):
         reads the classification head too, so its output moves with them (refinement is
         for rewards of the success head)."""
         return [self.cls_head, self.success]
+
+    def progress_tail(self) -> list[nn.Module]:
+        """The modules after :meth:`embed` that a refinement of the progress head trains:
+        both pathways' head convs and both output layers (each layer reads both convs, so
+        the success layer is kept fitted alongside)."""
+        return [self.cls_head, self.tim_head, self.success, self.progress]
 
     def forward(self, frames: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
         """frames (N, H, W, 3) uint8 -> (success logit (N,), progress (N,))."""

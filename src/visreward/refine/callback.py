@@ -50,16 +50,24 @@ COLLAPSE_P = 0.5
 
 @dataclass
 class DemoEmbeddings:
-    """The demonstrations' frames as trunk embeddings, split by label."""
+    """The demonstrations' frames as trunk embeddings, split by label, with their progress
+    targets (``None`` unless the refinement trains the progress head)."""
 
     pos: np.ndarray
     neg: np.ndarray
+    pos_target: np.ndarray | None = None
+    neg_target: np.ndarray | None = None
 
     @classmethod
-    def of(cls, clf: RefinableClassifier, frames: np.ndarray, success: np.ndarray
-           ) -> DemoEmbeddings:
+    def of(cls, clf: RefinableClassifier, frames: np.ndarray, success: np.ndarray,
+           progress: np.ndarray | None = None) -> DemoEmbeddings:
+        """``progress``: each frame's progress target (what the classifier's progress head
+        was trained to regress), for a progress refinement."""
         emb = clf.embed(frames)
-        return cls(emb[success], emb[~success])
+        if progress is None:
+            return cls(emb[success], emb[~success])
+        t = np.asarray(progress, np.float32)
+        return cls(emb[success], emb[~success], t[success], t[~success])
 
 
 class _Growable:
@@ -142,7 +150,7 @@ class Refiner(BaseCallback):
                 self.store = _Growable(n_envs, self.shape, rb.buffer_size)
             self.store.limit = rb.buffer_size
         if not self._best:
-            self._best = [(-1.0, None, None, None)] * n_envs
+            self._best = [(-np.inf, None, None, None)] * n_envs
         self.next_round = (self.num_timesteps // self.every + 1) * self.every
 
     # ------------------------------------------------------------------ per step
@@ -176,8 +184,9 @@ class Refiner(BaseCallback):
         from visreward.rewards.wrappers import FRAME_KEY
 
         infos, dones = self.locals["infos"], self.locals["dones"]
+        key = self.reward.head_info_key  # the head the reward reads: its best frames
         for i, info in enumerate(infos):
-            p = float(info.get("success_prob", -1.0))
+            p = float(info.get(key, -np.inf))
             if p > self._best[i][0] and FRAME_KEY in info:
                 keep = {k: v for k, v in info.items() if k != FRAME_KEY
                         and isinstance(v, (bool, int, float, np.bool_, np.number))}
@@ -189,7 +198,7 @@ class Refiner(BaseCallback):
         p, frame, info, emb = self._best[i]
         if frame is not None and info is not None and emb is not None:
             self._cands.append((p, frame, info, emb))
-        self._best[i] = (-1.0, None, None, None)
+        self._best[i] = (-np.inf, None, None, None)
 
     # ------------------------------------------------------------------ a round
     def _demo_p(self) -> float:
@@ -198,8 +207,8 @@ class Refiner(BaseCallback):
         return float(self.clf.heads_from_embedding(self.demos.pos).mean())
 
     def _rewards(self, emb: np.ndarray) -> np.ndarray:
-        p = self.clf.heads_from_embedding(emb)
-        return self.reward.reward(p, self.clf.threshold) * self.reward_scale
+        heads = self.clf.outputs_from_embedding(emb)
+        return self.reward.reward_of(heads, self.clf.threshold) * self.reward_scale
 
     def _recent(self) -> np.ndarray:
         assert self.recent is not None
@@ -211,15 +220,16 @@ class Refiner(BaseCallback):
         step = int(self.num_timesteps)
         rng = np.random.default_rng([self.seed, step])
         asked = 0
+        targets = {"pos_target": self.demos.pos_target, "neg_target": self.demos.neg_target}
         if self.mode == "vice":
             loss = self.clf.fit_tail(self.demos.pos, self.demos.neg, rng,
-                                     neg_extra=self._recent())
+                                     neg_extra=self._recent(), **targets)
         else:
             asked = self._ask(rng)
             pos_x = self.lab_emb[self.lab_y]
             neg_x = self.lab_emb[~self.lab_y]
             loss = self.clf.fit_tail(self.demos.pos, self.demos.neg, rng,
-                                     pos_extra=pos_x, neg_extra=neg_x)
+                                     pos_extra=pos_x, neg_extra=neg_x, **targets)
         self.clf.step = step
         demo_p = self._demo_p()
         refine_s = time.perf_counter() - t0

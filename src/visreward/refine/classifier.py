@@ -3,8 +3,14 @@
 :class:`RefinableClassifier` fits the :class:`~visreward.rewards.base.FrameClassifier`
 protocol, so the visual reward wrappers use it like a fixed one. Each forward also keeps
 the trunk's output of its frames (:attr:`last_embedding`, float16), which the refiner
-stores per transition; :meth:`heads_from_embedding` scores stored embeddings with the
+stores per transition; :meth:`outputs_from_embedding` scores stored embeddings with the
 current tail, and :meth:`fit_tail` trains the tail on embeddings.
+
+``head`` says which head the run's reward reads, and so what a refinement trains:
+``"success"`` trains the success tail on BCE; ``"progress"`` (a ``visual-progress`` run)
+trains the progress tail on ``BCE + MSE(progress)``, the MSE's targets being the
+demonstrations' own progress targets, 1 for a frame labelled a success and 0 for a
+negative (a VICE negative is a frame the policy visited: no progress at all).
 """
 
 from __future__ import annotations
@@ -20,6 +26,8 @@ from visreward.classifiers.api import SuccessClassifier
 from visreward.classifiers.engines import make_engine, torch_threads
 from visreward.refine.modes import RefineSettings
 
+REFINE_HEADS = ("success", "progress")
+"""The heads a refinement can train (the head the run's reward reads)."""
 EMBED_DTYPE = np.float16
 """Stored embeddings are float16: 1 KiB per frame for the 512-value trunk outputs."""
 _CHUNK = 4096
@@ -35,17 +43,24 @@ class RefinableClassifier:
         step: the environment step at which the current version was made (0: as loaded).
     """
 
-    def __init__(self, clf: SuccessClassifier, settings: RefineSettings | None = None) -> None:
+    def __init__(self, clf: SuccessClassifier, settings: RefineSettings | None = None,
+                 head: str = "success") -> None:
+        if head not in REFINE_HEADS:
+            raise ValueError(f"head must be one of {REFINE_HEADS}, got {head!r}")
+        if head == "progress" and not clf.has_progress:
+            raise ValueError(f"architecture {clf.arch!r} has no progress head to refine")
         self.clf = SuccessClassifier(copy.deepcopy(clf.model), copy.deepcopy(clf.metadata),
                                      engine=clf.engine_name, num_threads=clf.num_threads)
         self.settings = settings or RefineSettings()
+        self.head = head
         self.step = 0
         self.last_embedding: np.ndarray | None = None
         self._engine: Any = None
         model = self.clf.model.eval()
         for p in model.parameters():
             p.requires_grad_(False)
-        self.tail = [p for m in model.success_tail() for p in m.parameters()]  # type: ignore[operator]
+        modules = model.progress_tail() if head == "progress" else model.success_tail()  # type: ignore[operator]
+        self.tail = [p for m in modules for p in m.parameters()]
         for p in self.tail:
             p.requires_grad_(True)
         self.optimizer = torch.optim.Adam(self.tail, lr=self.settings.lr)
@@ -93,55 +108,92 @@ class RefinableClassifier:
         parts = [self._run(frames[i:i + chunk])[2] for i in range(0, len(frames), chunk)]
         return np.concatenate(parts) if parts else np.zeros((0,), EMBED_DTYPE)
 
-    def heads_from_embedding(self, emb: np.ndarray) -> np.ndarray:
-        """P(success) (N,) float32 of stored embeddings (N, C, h, w) under the current tail."""
-        out = []
+    def outputs_from_embedding(self, emb: np.ndarray) -> dict[str, np.ndarray]:
+        """Every head's output of stored embeddings (N, C, h, w) under the current tail:
+        ``{"success": P (N,), "progress": (N,)}`` float32 (no ``"progress"`` without that
+        head), as :func:`~visreward.rewards.head_outputs` gives for frames."""
+        probs, progs = [], []
         model = self.clf.model
         with torch_threads(self.clf.num_threads), torch.inference_mode():
             for i in range(0, len(emb), _CHUNK):
                 x = torch.from_numpy(np.asarray(emb[i:i + _CHUNK], dtype=np.float32))
-                logit, _ = model.from_embedding(x)  # type: ignore[operator]
-                out.append(torch.sigmoid(logit).numpy())
-        return np.concatenate(out).astype(np.float32) if out else np.zeros(0, np.float32)
+                logit, prog = model.from_embedding(x)  # type: ignore[operator]
+                probs.append(torch.sigmoid(logit).numpy())
+                if prog is not None:
+                    progs.append(prog.numpy())
+        out = {"success": np.concatenate(probs).astype(np.float32) if probs
+               else np.zeros(0, np.float32)}
+        if self.has_progress:
+            out["progress"] = (np.concatenate(progs).astype(np.float32) if progs
+                               else np.zeros(0, np.float32))
+        return out
+
+    def heads_from_embedding(self, emb: np.ndarray) -> np.ndarray:
+        """P(success) (N,) float32 of stored embeddings (N, C, h, w) under the current tail."""
+        return self.outputs_from_embedding(emb)["success"]
 
     # ---------------------------------------------------------------- training
     def fit_tail(self, pos: np.ndarray, neg: np.ndarray, rng: np.random.Generator,
-                 pos_extra: np.ndarray | None = None, neg_extra: np.ndarray | None = None
+                 pos_extra: np.ndarray | None = None, neg_extra: np.ndarray | None = None,
+                 pos_target: np.ndarray | None = None, neg_target: np.ndarray | None = None
                  ) -> float:
         """``settings.updates`` Adam steps on balanced batches: half drawn from ``pos``
         (label 1), half from ``neg`` (label 0); where ``pos_extra`` / ``neg_extra`` are
         given and non-empty, half of each side comes from them instead (e.g. labelled
         policy frames, or policy frames as VICE negatives). Mixup and label smoothing as
-        in :class:`RefineSettings`. Returns the mean loss; the inference engine is rebuilt
-        on the next forward."""
+        in :class:`RefineSettings`.
+
+        A progress refinement (``head="progress"``) adds the MSE of the progress head:
+        ``pos_target`` / ``neg_target`` (one per row of ``pos`` / ``neg``, required) are
+        the demonstrations' progress targets; an extra positive's target is 1, an extra
+        negative's 0. Returns the mean loss; the inference engine is rebuilt on the next
+        forward."""
         s = self.settings
         half = s.batch_size // 2
         model = self.clf.model
+        progress = self.head == "progress"
+        if progress and (pos_target is None or neg_target is None
+                         or len(pos_target) != len(pos) or len(neg_target) != len(neg)):
+            raise ValueError("a progress refinement needs one progress target per "
+                             "demonstration frame (pos_target, neg_target)")
         losses = []
 
-        def draw(main: np.ndarray, extra: np.ndarray | None, n: int) -> np.ndarray:
+        def draw(main: np.ndarray, main_t: np.ndarray | None, extra: np.ndarray | None,
+                 extra_t: float, n: int) -> tuple[np.ndarray, np.ndarray]:
             if extra is not None and len(extra):
                 k = n // 2 if len(main) else n
-                parts = [extra[rng.integers(0, len(extra), k)]]
+                idx = rng.integers(0, len(extra), k)
+                xs: list[np.ndarray] = [extra[idx]]
+                ts: list[np.ndarray] = [np.full(k, extra_t, np.float32)]
                 if n - k:
-                    parts.append(main[rng.integers(0, len(main), n - k)])
-                return np.concatenate(parts)
-            return main[rng.integers(0, len(main), n)]
+                    idx = rng.integers(0, len(main), n - k)
+                    xs.append(main[idx])
+                    ts.append(main_t[idx] if main_t is not None else np.zeros(n - k))
+                return np.concatenate(xs), np.concatenate(ts).astype(np.float32)
+            idx = rng.integers(0, len(main), n)
+            t = main_t[idx] if main_t is not None else np.zeros(n)
+            return main[idx], np.asarray(t, np.float32)
 
         with torch_threads(self.clf.num_threads):
             for _ in range(s.updates):
-                x = np.concatenate([draw(pos, pos_extra, half), draw(neg, neg_extra, half)])
+                xp, tp = draw(pos, pos_target, pos_extra, 1.0, half)
+                xn, tn = draw(neg, neg_target, neg_extra, 0.0, half)
+                x = np.concatenate([xp, xn])
                 y = np.concatenate([np.ones(half), np.zeros(half)]).astype(np.float32)
                 y = y * (1 - s.label_smoothing) + s.label_smoothing / 2
                 xt = torch.from_numpy(x.astype(np.float32))
                 yt = torch.from_numpy(y)
+                tt = torch.from_numpy(np.concatenate([tp, tn]))
                 if s.mixup > 0:
                     lam = torch.from_numpy(rng.beta(s.mixup, s.mixup, len(y)).astype(np.float32))
                     perm = torch.from_numpy(rng.permutation(len(y)))
                     xt = lam.view(-1, 1, 1, 1) * xt + (1 - lam.view(-1, 1, 1, 1)) * xt[perm]
                     yt = lam * yt + (1 - lam) * yt[perm]
-                logit, _ = model.from_embedding(xt)  # type: ignore[operator]
+                    tt = lam * tt + (1 - lam) * tt[perm]
+                logit, prog = model.from_embedding(xt)  # type: ignore[operator]
                 loss = F.binary_cross_entropy_with_logits(logit, yt)
+                if progress:
+                    loss = loss + F.mse_loss(prog, tt)
                 self.optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 self.optimizer.step()
