@@ -196,6 +196,18 @@ def test_health_summary_flags_exploitation(tmp_path):
         assert h["last_false_success_share"] == 1.0
         assert h["last_false_success_frames"] == pytest.approx(fp / 5000)
         assert h["exploitation_suspected"] is flagged, fp
+    # a progress-head reward: P agrees everywhere, but the head stops ranking nearer states
+    # higher where the policy goes (rho below PROGRESS_RHO_MIN, reward rising): flagged
+    for rho, flagged in (("0.61", False), ("0.05", True), ("", False)):
+        (tmp_path / "health.csv").write_text(
+            "step,tp,fp,fn,tn,agreement,mean_visual_reward,mean_success_prob,mean_progress,"
+            "progress_rho\n"
+            "5000,0,0,0,5000,1.0,-0.99,0.01,0.01,0.70\n"
+            f"10000,0,0,0,5000,1.0,-0.80,0.01,0.20,{rho}\n")
+        h = health_summary(tmp_path)
+        assert h["exploitation_suspected"] is flagged, rho
+        if flagged:
+            assert "progress head's rank correlation" in h["exploitation_reasons"][0]
 
 
 def test_ppo_envs_in_worker_processes(tmp_path):
