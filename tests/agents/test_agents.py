@@ -198,12 +198,14 @@ def test_health_summary_flags_exploitation(tmp_path):
         assert h["exploitation_suspected"] is flagged, fp
     # a progress-head reward: P agrees everywhere, but the head stops ranking nearer states
     # higher where the policy goes (rho below PROGRESS_RHO_MIN, reward rising): flagged
+    # (the median over the intervals: 0.70, 0.61, X)
     for rho, flagged in (("0.61", False), ("0.05", True), ("", False)):
         (tmp_path / "health.csv").write_text(
             "step,tp,fp,fn,tn,agreement,mean_visual_reward,mean_success_prob,mean_progress,"
             "progress_rho\n"
             "5000,0,0,0,5000,1.0,-0.99,0.01,0.01,0.70\n"
-            f"10000,0,0,0,5000,1.0,-0.80,0.01,0.20,{rho}\n")
+            f"10000,0,0,0,5000,1.0,-0.90,0.01,0.10,{rho}\n"
+            f"15000,0,0,0,5000,1.0,-0.80,0.01,0.20,{rho}\n")
         h = health_summary(tmp_path)
         assert h["exploitation_suspected"] is flagged, rho
         if flagged:

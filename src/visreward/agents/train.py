@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
@@ -89,8 +90,11 @@ of its visual successes false, so a share of 100%) is not seeking that state."""
 
 PROGRESS_RHO_MIN = 0.2
 """A run rewarded by the progress head is flagged when, with the learned reward rising, the
-head's rank correlation with -measure on the last interval's visited states is below this
-(the head no longer ranks nearer states higher where the policy goes)."""
+median over its intervals of the head's rank correlation with -measure on the visited
+states is below this (the head does not rank nearer states higher where the policy goes).
+The median, not the last interval: on Fetch the exploited run's rho was 0.027 / 0.155 /
+0.069 / 0.261 per 5k steps, while its head's mean on visited frames rose from 0.05 to
+0.13 with the policy ending 0.38 m from the goal (README, "Refining the progress head")."""
 
 
 def health_summary(run_dir: Path) -> dict[str, Any]:
@@ -101,8 +105,8 @@ def health_summary(run_dir: Path) -> dict[str, Any]:
     ``FALSE_SUCCESS_LIMIT`` of the states the visual reward called successes were oracle
     failures and those were at least ``FALSE_SUCCESS_MIN_FRAMES`` of the interval's frames
     (the policy found states the classifier wrongly rewards, and keeps visiting them), or
-    (c) the reward reads the progress head and its ``progress_rho`` in the last interval is
-    below ``PROGRESS_RHO_MIN``.
+    (c) the reward reads the progress head and the median of its intervals'
+    ``progress_rho`` is below ``PROGRESS_RHO_MIN``.
     """
     health, curve = run_dir / "health.csv", run_dir / "curve.csv"
     if not health.exists():
@@ -127,12 +131,15 @@ def health_summary(run_dir: Path) -> dict[str, Any]:
                 and false_frames >= FALSE_SUCCESS_MIN_FRAMES):
             reasons.append(f"{false_share:.0%} of the visual successes in the last interval "
                            f"were oracle failures")
-        rho = float(last.get("progress_rho") or "nan")
-        if "progress_rho" in last:
-            out["last_progress_rho"] = rho
-        if rising and rho < PROGRESS_RHO_MIN:  # False for nan
-            reasons.append(f"the progress head's rank correlation with -measure on the last "
-                           f"interval's visited states was {rho:.2f} (< {PROGRESS_RHO_MIN})")
+        rhos = [float(r["progress_rho"]) for r in rows if r.get("progress_rho")]
+        rhos = [x for x in rhos if x == x]  # nan: an interval with a constant head
+        if rhos:
+            rho = float(np.median(rhos))
+            out["median_progress_rho"] = round(rho, 4)
+            if rising and rho < PROGRESS_RHO_MIN:
+                reasons.append(f"the progress head's rank correlation with -measure on the "
+                               f"visited states was {rho:.2f} (median over the intervals; "
+                               f"< {PROGRESS_RHO_MIN})")
         if len(crows) >= 2:
             sr = [float(r["success_rate"]) for r in crows]
             peak = max(range(len(sr)), key=lambda i: sr[i])
