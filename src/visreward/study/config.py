@@ -56,7 +56,7 @@ class StudyConfig:
             that register tasks and the like (:mod:`visreward.plugins`); imported before the
             other names are checked, and in every worker.
         refine: refinement modes (:mod:`visreward.refine`), a grid axis of the visual runs
-            whose reward reads the success head: ``[off]`` (the paper's), or e.g.
+            (each refines the head its reward reads): ``[off]`` (the paper's), or e.g.
             ``[off, vice, query]`` to train each such run once per mode.
         refine_every: environment steps between refinement rounds.
         queries: the label budget of each ``query`` run.

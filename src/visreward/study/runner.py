@@ -52,7 +52,7 @@ def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
             for reward in cfg.rewards:
                 spec_r = get_reward(reward)
                 visual = spec_r.visual
-                modes = cfg.refine if visual and spec_r.head == "success" else ("off",)
+                modes = cfg.refine if visual else ("off",)
                 for arch, mode, seed in itertools.product(
                     cfg.reward_classifiers if visual else (None,), modes, cfg.seeds
                 ):

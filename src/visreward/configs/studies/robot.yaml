@@ -24,7 +24,9 @@
 # fetch-reach-goal no success head was exploited (agreement 0.997 to 1.000), but no visual
 # run succeeded at 20k either: that view's P is too sharp to learn from, and its graded
 # progress head (progress_target: completion, with demos_slow) was exploited on unseen
-# frames. This preset still runs the paper's views.
+# frames. This preset still runs the paper's views. Session 14 refined that progress head
+# (`visual-progress` with vice or query, README "Refining the progress head"): both stopped
+# the exploit and flattened the head where the policy went; 0% at 20k again.
 #
 # The Fetch classifier is trained on 10 expert and 10 random episodes, without noisy-expert
 # negatives: those end 1 to 3 cm from the goal, 2 to 6 px from its successes, and a T-CNN
