@@ -9,8 +9,9 @@ embedding of every env's frame:
   every stored reward is recomputed from its own frame's embedding with the new tail;
 * every run: in a ring of the last ``window`` steps, where ``vice`` draws its negatives.
 
-``query`` mode also keeps, per env, the frame of the current episode with the highest P;
-at a round the episodes' best frames with the highest P go to the labeller.
+``query`` mode also keeps, per env, the frame of the current episode with the highest
+output of the head the reward reads (P, or the progress head for ``visual-progress``); at a
+round the episodes' best frames, highest first, go to the labeller.
 
 PPO refines only between rollouts (at a rollout's end, after its advantages were computed
 with the old classifier); no reward of the old classifier outlives one rollout, so there
