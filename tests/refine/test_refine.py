@@ -251,7 +251,7 @@ def test_refine_options_reach_the_refiner_and_its_record(tmp_path, demo_clf):
         assert len(z["recent"]) == 150  # the negatives' window holds the last 150 steps
 
 
-def test_refine_is_a_grid_axis_of_success_head_visual_runs(tmp_path):
+def test_refine_is_a_grid_axis_of_the_visual_runs(tmp_path):
     from visreward.study.config import parse_config
     from visreward.study.runner import run_specs
     from visreward.study.store import Store
@@ -263,14 +263,15 @@ def test_refine_is_a_grid_axis_of_success_head_visual_runs(tmp_path):
     specs = run_specs(cfg, Store(tmp_path))
     assert [s.slug for s in specs] == [
         "pendulum/sac/dense/seed0", "pendulum/sac/visual-dense@tcnn/seed0",
-        "pendulum/sac/visual-dense@tcnn+vice/seed0", "pendulum/sac/visual-progress@tcnn/seed0"]
+        "pendulum/sac/visual-dense@tcnn+vice/seed0", "pendulum/sac/visual-progress@tcnn/seed0",
+        "pendulum/sac/visual-progress@tcnn+vice/seed0"]
     # the runs that do not refine keep the default settings (and so their stored digests)
-    assert [s.refine_every for s in specs] == [2500, 2500, 5, 2500]
+    assert [s.refine_every for s in specs] == [2500, 2500, 5, 2500, 5]
     with pytest.raises(ConfigError, match="Did you mean 'query'"):
         parse_config({**cfg.to_dict(), "refine": ["querry"]})
     opts = run_specs(parse_config({**cfg.to_dict(), "refine_options": {"updates": 7}}),
                      Store(tmp_path))
-    assert [s.refine_options for s in opts] == [{}, {}, {"updates": 7}, {}]
+    assert [s.refine_options for s in opts] == [{}, {}, {"updates": 7}, {}, {"updates": 7}]
     with pytest.raises(ConfigError, match="unknown refine option 'mix'"):
         parse_config({**cfg.to_dict(), "refine_options": {"mix": 1}})
 
