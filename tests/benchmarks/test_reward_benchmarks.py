@@ -72,3 +72,13 @@ def test_view_ab_scores_each_arm_on_the_same_states(inputs):
     # two tables, two arms each; the same classifier on the same states scores the same
     assert len(rows) == 4 and rows[0] == rows[1] and rows[2] == rows[3], out
     assert "called success" in out and "Spearman rho" in out
+
+
+def test_held_out_grading_prints_each_score(inputs):
+    """Pendulum's train demos (expert and random episodes) as the held-out set: a row per
+    score, with the random episodes' failures counted apart."""
+    out = _bench("held_out_grading.py", "--classifier", inputs / "clf.pt", "--data",
+                 inputs / "train.h5")
+    for row in ("| P |", "| log-odds of P |", "| progress head |"):
+        assert row in out, row
+    assert "rho, random + wander failures" in out
