@@ -22,6 +22,7 @@ from scipy.stats import spearmanr
 
 from visreward.classifiers import SuccessClassifier
 from visreward.demos.dataset import load_dataset
+from visreward.rewards.base import _logit  # visual-logit's log-odds, same clipping
 
 BANDS = (0.0, 0.01, 0.02, 0.04, 0.08, 0.16, 0.32, np.inf)
 
@@ -40,8 +41,7 @@ def main() -> None:
     success = np.concatenate([e.success for e in ds.episodes])
     kind = np.concatenate([[e.kind] * len(e.frames) for e in ds.episodes])
     prob, prog = clf.predict_heads(frames)
-    q = np.clip(prob.astype(np.float64), 1e-30, 1 - 1e-16)
-    scores = {"P": prob, "log-odds of P": np.log(q) - np.log1p(-q)}
+    scores = {"P": prob, "log-odds of P": _logit(prob)}
     if prog is not None:
         scores["progress head"] = prog
     fail = ~success

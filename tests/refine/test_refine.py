@@ -90,15 +90,12 @@ def test_a_progress_refinement_trains_the_progress_head_toward_its_targets(demo_
     # the success refinement leaves the progress layer alone; the progress one trains it
     names = {id(p) for p in clf.model.progress.parameters()}
     assert not names & {id(p) for p in RefinableClassifier(clf).tail}
-    with pytest.raises(ValueError, match="no progress head"):
-        RefinableClassifier(SuccessClassifier.load(path).__class__(
-            _cnn_without_progress(), clf.metadata), head="progress")
-
-
-def _cnn_without_progress():
     from visreward.classifiers.models import build_model
 
-    return build_model(ArchConfig(kind="cnn", widths=(4, 8), head_width=8))
+    cnn = ArchConfig(kind="cnn", widths=(4, 8), head_width=8)
+    no_head = SuccessClassifier(build_model(cnn), {**clf.metadata, "arch_config": cnn.to_dict()})
+    with pytest.raises(ValueError, match="no progress head"):
+        RefinableClassifier(no_head, head="progress")
 
 
 def test_visual_progress_vice_run_relabels_with_the_progress_head(tmp_path, demo_clf):

@@ -248,7 +248,6 @@ class RewardHealth(_Periodic):
         self.logger.record("health/agreement", (tp + tn) / n)
         self._reset()
 
-
     def _progress_row(self) -> dict[str, float]:
         prog, measure = np.asarray(self.progs), np.asarray(self.measures)
         rho = float("nan")

@@ -250,8 +250,7 @@ def prepare_refinement(spec: RunSpec, classifier: FrameClassifier,
     head = get_reward(spec.reward).head
     progress = None
     if head == "progress":  # the targets the progress head was trained on
-        trained_on = classifier.metadata.get("train_config", {}).get("progress_target", "time")
-        progress = progress_targets(fs, trained_on)
+        progress = progress_targets(fs, classifier.progress_target)
     clf = RefinableClassifier(classifier, settings, head=head).warm_up()
     return Refining(clf, DemoEmbeddings.of(clf, fs.frames, fs.success, progress), str(path),
                     sha)

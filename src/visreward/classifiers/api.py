@@ -133,6 +133,12 @@ class SuccessClassifier:
         return ArchConfig.from_dict(self.metadata["arch_config"]).has_progress
 
     @property
+    def progress_target(self) -> str:
+        """What the progress head was trained to regress (``"time"`` for checkpoints that
+        predate the option): the target its scoring and refinement use."""
+        return str(self.metadata.get("train_config", {}).get("progress_target", "time"))
+
+    @property
     def engine(self) -> TorchEngine | OnnxEngine:
         """The inference engine, built on first use (ONNX export happens here)."""
         if self._engine is None:

@@ -121,8 +121,7 @@ def evaluate_classifier(clf: SuccessClassifier, ds: DemoDataset, *,
     if clf.has_progress:  # against the target the head was trained on
         from visreward.classifiers.data import progress_targets
 
-        trained_on = clf.metadata.get("train_config", {}).get("progress_target", "time")
-        target = progress_targets(fs, trained_on)
+        target = progress_targets(fs, clf.progress_target)
         out["progress_mae"] = float(np.abs(clf.predict_progress(fs.frames) - target).mean())
     out.update(task=ds.task_name, arch=clf.arch, episodes=len(np.unique(fs.episode)),
                data_sha256=ds.fingerprint())
