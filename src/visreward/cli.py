@@ -188,6 +188,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
         queries=args.queries,
         demos=args.demos,
         refine_options=parse_overrides(args.refine_opt),
+        demo_ratio=args.demo_ratio,
+        demo_kinds=args.demo_kinds.split(",") if args.demo_kinds else None,
     )
     result = train_run(
         spec,
@@ -474,8 +476,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="environment steps between refinement rounds")
     t.add_argument("--queries", type=int, default=100, help="label budget of --refine query")
     t.add_argument("--demos", default=None,
-                   help="the classifier's training demonstrations (--refine; default: the "
-                   "path recorded in the classifier)")
+                   help="demonstrations (.h5) for --refine and --demo-ratio (default: the "
+                   "classifier's training data, as recorded in it)")
+    t.add_argument("--demo-ratio", type=float, default=0.0, metavar="R",
+                   help="off-policy runs: the share of every batch drawn from the "
+                   "demonstrations' transitions, in [0, 1) (0: none, the paper's setting)")
+    t.add_argument("--demo-kinds", default=None, metavar="K1,K2",
+                   help="the episode kinds --demo-ratio learns from (default: "
+                   "expert,slow-expert)")
     t.add_argument("--refine-opt", action="append", default=[], metavar="KEY=VALUE",
                    help="a refinement setting (repeatable): updates, batch_size, lr, mixup, "
                    "label_smoothing, window (see the README)")

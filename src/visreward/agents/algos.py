@@ -125,9 +125,11 @@ def build_model(
     tensorboard_log: str | None = None,
     verbose: int = 0,
     engine: str = DEFAULT_ENGINE,
+    extra: dict[str, Any] | None = None,
 ) -> BaseAlgorithm:
     """A model of ``algo`` on ``env`` with ``params``, trained by ``engine`` (SB3 or SBX);
-    unknown or unimplemented keys -> ConfigError."""
+    unknown or unimplemented keys -> ConfigError. ``extra``: constructor arguments that are
+    not hyperparameters (a demonstration run's replay buffer class)."""
     check_hyperparams(algo, params, engine)
     eng = get_engine(engine)
     # a deep copy: SB3 edits policy_kwargs in place (SAC adds use_sde), which would change
@@ -149,6 +151,7 @@ def build_model(
             verbose=verbose,
             device="cpu",
             **kwargs,
+            **(extra or {}),
         )
         return model
     except TypeError as exc:

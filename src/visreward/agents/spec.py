@@ -12,6 +12,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecEnvWrapper
 
 from visreward.agents.algos import ALGORITHMS
+from visreward.agents.demo_buffer import check_demo_kinds, check_demo_ratio
 from visreward.agents.engines import DEFAULT_ENGINE, get_engine
 from visreward.errors import ConfigError, VisrewardError
 from visreward.io import write_json_atomic  # noqa: F401  (re-exported for old imports)
@@ -51,6 +52,12 @@ class RunSpec:
             training data recorded in the classifier checkpoint).
         refine_options: a refining run's :class:`~visreward.refine.RefineSettings` that
             differ from the defaults (``{"updates": 200, "window": 5000}``).
+        demo_ratio: the share of every gradient step's batch drawn from demonstration
+            transitions (off-policy algorithms; 0, the paper's setting, draws none; see
+            :mod:`visreward.agents.demo_buffer`). Their source is ``demos``, else the
+            classifier's recorded training data.
+        demo_kinds: the episode kinds whose transitions count (``None``: expert and
+            slow-expert, :data:`~visreward.agents.demo_buffer.DEFAULT_DEMO_KINDS`).
     """
 
     task: str
@@ -71,6 +78,8 @@ class RunSpec:
     queries: int = 100
     demos: str | None = None
     refine_options: dict[str, Any] = field(default_factory=dict)
+    demo_ratio: float = 0.0
+    demo_kinds: list[str] | None = None
 
     def __post_init__(self) -> None:
         get_task(self.task)
@@ -112,22 +121,30 @@ class RunSpec:
             raise ConfigError(f"refine options {self.refine_options!r} are for a refining run "
                               f"(refine vice or query); refine is 'off'")
         RefineSettings.from_options(self.refine_options)
-        if self.demos is not None and self.refine == "off":
-            raise ConfigError("demos are for a refining run (refine vice or query); "
-                              "refine is 'off'")
+        check_demo_ratio(self.demo_ratio, self.algo, ALGORITHMS.get(self.algo).off_policy)
+        if self.demo_kinds is not None:
+            check_demo_kinds(self.demo_kinds)
+            if not self.demo_ratio:
+                raise ConfigError(f"demo_kinds {self.demo_kinds!r} are for a run that learns "
+                                  f"from demonstrations (demo_ratio > 0); demo_ratio is 0")
+        if self.demos is not None and self.refine == "off" and not self.demo_ratio:
+            raise ConfigError("demos are for a refining run (refine vice or query) or one that "
+                              "learns from demonstrations (demo_ratio > 0); neither is set")
 
     @property
     def slug(self) -> str:
         reward = f"{self.reward}@{self.tag}" if self.tag else self.reward
         if self.refine != "off":
             reward = f"{reward}+{self.refine}"
+        if self.demo_ratio:
+            reward = f"{reward}+demos{self.demo_ratio:g}"
         return f"{self.task}/{self.algo}/{reward}/seed{self.seed}"
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
     ADDED_FIELDS = ("tag", "engine", "refine", "refine_every", "queries", "demos",
-                    "refine_options")
+                    "refine_options", "demo_ratio", "demo_kinds")
     """Fields added after the first release: :meth:`identity` leaves them out at their
     default, so that adding one does not make every stored run look stale."""
 

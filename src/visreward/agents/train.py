@@ -39,6 +39,14 @@ from visreward.agents.callbacks import (
     truncate_csv,
 )
 from visreward.agents.checkpoints import CheckpointRef, load_latest, save_checkpoint
+from visreward.agents.demo_buffer import (
+    DEFAULT_DEMO_KINDS,
+    DemoReplayBuffer,
+    DemoScorer,
+    DemoTransitions,
+    demo_transitions,
+    oracle_demo_rewards,
+)
 from visreward.agents.engines import get_engine
 from visreward.agents.spec import (
     CURVE_SEED,
@@ -196,10 +204,81 @@ def train_run(
         assert classifier is not None
         refining = prepare_refinement(spec, classifier, demos)
         classifier = refining.clf
+    learner_demos = prepare_learner_demos(spec, classifier, demos) if spec.demo_ratio else None
     ensure_dir(out, "run folder")
     with FolderLock(out, "run folder", wait=lock_wait):
         return _train_locked(spec, out, params, classifier, resume, n_envs, verbose, command,
-                             refining, on_curve)
+                             refining, on_curve, learner_demos)
+
+
+def demos_path(spec: RunSpec, classifier: FrameClassifier | None, demos: str | None,
+               purpose: str) -> str:
+    """The demonstrations a run reads for ``purpose``: ``spec.demos``, else ``demos`` (a
+    study's own), else the training data recorded in the classifier; one clear error when
+    none is given or the file is not readable."""
+    recorded = getattr(classifier, "metadata", {}).get("train_data") if classifier else None
+    path = spec.demos or demos or recorded
+    if not path:
+        whose = (f"{spec.classifier!r} records no training data path" if spec.classifier
+                 else f"reward {spec.reward!r} has no classifier to take them from")
+        raise ConfigError(f"{purpose} needs demonstrations: pass --demos PATH ({whose})")
+    if not Path(path).is_file():
+        where = ("given with --demos" if spec.demos or demos
+                 else f"recorded in {spec.classifier!r}")
+        raise ConfigError(f"{purpose} needs demonstrations: {str(path)!r} ({where}) is not "
+                          f"a readable file; pass --demos PATH")
+    return str(path)
+
+
+def _load_task_demos(path: str, task_name: str) -> Any:
+    from visreward.demos.dataset import load_dataset
+
+    ds = load_dataset(path)
+    if ds.task_name != task_name:
+        raise ConfigError(f"--demos {path!r} holds task {ds.task_name!r}, not {task_name!r}")
+    return ds
+
+
+@dataclass
+class LearnerDemos:
+    """A demonstration run's transitions and where they came from (made before its folder
+    is); ``scorer`` rescores their frames with the live classifier (visual rewards)."""
+
+    transitions: DemoTransitions
+    rewards: np.ndarray
+    scorer: DemoScorer | None
+    path: str
+    sha256: str
+    kinds: tuple[str, ...]
+
+    def record(self) -> dict[str, Any]:
+        return {"demos": self.path, "demos_sha256": self.sha256, "kinds": list(self.kinds),
+                "episodes": self.transitions.episodes, "transitions": len(self.transitions),
+                "first_step_dropped": self.transitions.dropped_first}
+
+
+def prepare_learner_demos(spec: RunSpec, classifier: FrameClassifier | None,
+                          demos: str | None = None) -> LearnerDemos:
+    """Load and check a ``demo_ratio`` run's demonstrations and score them with the run's
+    reward (a visual reward through the classifier, never an oracle field)."""
+    path = demos_path(spec, classifier, demos, f"demo_ratio {spec.demo_ratio}")
+    task = get_task(spec.task, threshold=spec.threshold)
+    ds = _load_task_demos(path, task.name)
+    kinds = tuple(spec.demo_kinds or DEFAULT_DEMO_KINDS)
+    tr = demo_transitions(ds, kinds)
+    if tr.dropped_first:
+        _warn(f"{tr.dropped_first} demonstration episode(s) in {path!r} were recorded before "
+              f"the reset observation was stored: their first step is left out")
+    reward = get_reward(spec.reward)
+    scale = float(hyperparams(spec.algo, spec.task, spec.overrides).get("reward_scale", 1))
+    scorer = None
+    if reward.visual:
+        assert classifier is not None
+        scorer = DemoScorer(tr.frames, reward, classifier, scale)
+        rewards = scorer.rewards()
+    else:
+        rewards = oracle_demo_rewards(tr, reward, task) * scale
+    return LearnerDemos(tr, rewards, scorer, path, ds.fingerprint(), kinds)
 
 
 @dataclass
@@ -218,26 +297,10 @@ def prepare_refinement(spec: RunSpec, classifier: FrameClassifier,
     """Load the demonstrations a refining run takes its positives from (``spec.demos``, else
     ``demos``, else the path recorded in the classifier), check them, embed their frames."""
     from visreward.classifiers import SuccessClassifier
-    from visreward.demos.dataset import load_dataset
 
     assert isinstance(classifier, SuccessClassifier)
-    recorded = classifier.metadata.get("train_data")
-    path = spec.demos or demos or recorded
-    if not path:
-        raise ConfigError(
-            f"refine {spec.refine!r} needs the demonstrations the classifier was trained on: "
-            f"pass --demos PATH ({spec.classifier!r} records no training data path)"
-        )
-    if not Path(path).is_file():
-        where = "given with --demos" if spec.demos else f"recorded in {spec.classifier!r}"
-        raise ConfigError(
-            f"refine {spec.refine!r} needs the classifier's demonstrations: {str(path)!r} "
-            f"({where}) is not a readable file; pass --demos PATH"
-        )
-    ds = load_dataset(path)
-    task = get_task(spec.task)
-    if ds.task_name != task.name:
-        raise ConfigError(f"--demos {str(path)!r} holds task {ds.task_name!r}, not {task.name!r}")
+    path = demos_path(spec, classifier, demos, f"refine {spec.refine!r}")
+    ds = _load_task_demos(path, get_task(spec.task).name)
     fs = ds.frame_set()
     if not fs.success.any():
         raise ConfigError(f"--demos {str(path)!r} has no success frame: refinement takes its "
@@ -293,6 +356,7 @@ def _train_locked(
     command: list[str] | None,
     refining: Refining | None = None,
     on_curve: CurveHook | None = None,
+    learner_demos: LearnerDemos | None = None,
 ) -> dict[str, Any]:
     task = get_task(spec.task, threshold=spec.threshold)
     finished = _check_folder(spec, out, resume)
@@ -306,6 +370,8 @@ def _train_locked(
     if refining is not None:
         record["refine"] = {"demos": refining.demos_path, "demos_sha256": refining.demos_sha256,
                             "settings": refining.clf.settings.to_dict()}
+    if learner_demos is not None:
+        record["learner_demos"] = learner_demos.record()
     write_json_atomic(
         out / "config.json",
         {
@@ -332,11 +398,17 @@ def _train_locked(
                           queries=spec.queries if spec.refine == "query" else 0,
                           rounds_planned=rounds, seed=spec.seed, log=_warn,
                           reward_scale=reward_scale)
+        scorer = None if learner_demos is None else learner_demos.scorer
+        if scorer is not None:  # the demonstrations' rewards follow the refined classifier
+            refiner.after_round = lambda: refiner.model.replay_buffer.set_demo_rewards(
+                scorer.rewards())
 
     def load(ref: CheckpointRef) -> Any:
         m = cls.load(ref.model, env=venv, device="cpu")
         if isinstance(m, OffPolicyAlgorithm) and ref.buffer.exists():
             m.load_replay_buffer(ref.buffer)
+        if learner_demos is not None and getattr(m.replay_buffer, "demo_size", 0) == 0:
+            raise ValueError("its replay buffer holds no demonstration transitions")
         if refiner is not None:  # its classifier version and stored embeddings
             if not (ref.path / "refine_state.npz").exists():
                 raise ValueError("it lacks the refinement's state (refine_state.npz)")
@@ -352,9 +424,16 @@ def _train_locked(
         for name in ("curve.csv", "health.csv"):
             truncate_csv(out / name, start_steps)
     else:
+        buffer_kw = None if learner_demos is None else {
+            "replay_buffer_class": DemoReplayBuffer,
+            "replay_buffer_kwargs": {"demo_ratio": spec.demo_ratio}}
         model = build_model(
-            spec.algo, venv, params, spec.seed, str(out / "tb"), verbose, spec.engine
+            spec.algo, venv, params, spec.seed, str(out / "tb"), verbose, spec.engine,
+            extra=buffer_kw,
         )
+        if learner_demos is not None:
+            model.replay_buffer.batch_size = int(model.batch_size)
+            model.replay_buffer.set_demos(learner_demos.transitions, learner_demos.rewards)
         for name in ("curve.csv", "health.csv"):
             (out / name).unlink(missing_ok=True)
 

@@ -53,6 +53,7 @@ def record_episode(
     it (e.g. a trained agent).
     """
     obs, _ = env.reset(seed=seed)
+    reset_state = _flat_obs(env, obs)
     env.action_space.seed(seed)
     act = policy
     if act is None and kind == "random":
@@ -106,6 +107,7 @@ def record_episode(
         kind=kind,
         episode_success=episode_success(m, task.threshold),
         episode_length=episode_length(m, task.threshold),
+        reset_state=reset_state,
     )
 
 

@@ -21,6 +21,9 @@ Layout of a file (``FORMAT_NAME``, version 1 or 2, see below)::
         actions    (T, A) float32       action of each step                 [oracle]
         dense      (T,) float32         oracle dense reward                 [oracle]
         sparse     (T,) float32         oracle sparse reward                [oracle]
+        reset_state (S,) float64        flat observation of the reset, before the first
+                                        step (optional: absent in files written before
+                                        it was recorded; see :attr:`Episode.reset_state`)
 
 Versions: a simulator episode (kinds in SIMULATOR_KINDS) holds
 every array. A ``recorded`` episode (``visreward demos import``: a real robot's videos or
@@ -61,6 +64,8 @@ _LABELS = ("frames", "success", "progress")
 ORACLE_ARRAYS = ("measures", "states", "actions", "dense", "sparse")
 """Arrays that need the simulator: required in simulator episodes, optional in recorded ones."""
 _ARRAYS = (*_LABELS, *ORACLE_ARRAYS)
+OPTIONAL_ARRAYS = ("reset_state",)
+"""Arrays an episode may lack in any version (older files were written without them)."""
 
 
 @dataclass(frozen=True)
@@ -85,6 +90,10 @@ class Episode:
     episode_success: bool = False
     episode_length: int = 0
     name: str = ""
+    reset_state: np.ndarray | None = None
+    """The flat observation the episode started from (before its first step): with it the
+    first step is a whole transition (observation, action, next observation). ``None`` in
+    files recorded before it was stored, and in recorded episodes without states."""
 
     def __post_init__(self) -> None:
         t = len(self.frames)
@@ -105,6 +114,12 @@ class Episode:
                     )
             elif len(arr) != t:
                 raise DatasetError(f"episode {name} has {len(arr)} rows, frames have {t}")
+        r = self.reset_state
+        if r is not None and (self.states is None or r.shape != self.states.shape[1:]):
+            raise DatasetError(
+                f"episode reset_state has shape {r.shape}, its states' rows "
+                f"{None if self.states is None else self.states.shape[1:]}"
+            )
 
     def __len__(self) -> int:
         return len(self.frames)
@@ -248,7 +263,7 @@ def save_dataset(ds: DemoDataset, path: str | os.PathLike[str]) -> Path:
             g.attrs["length"] = int(e.episode_length)
             if e.name:
                 g.attrs["name"] = e.name
-            for name in _ARRAYS:
+            for name in (*_ARRAYS, *OPTIONAL_ARRAYS):
                 arr = getattr(e, name)
                 if arr is None:
                     continue
@@ -298,6 +313,8 @@ def load_dataset(path: str | os.PathLike[str]) -> DemoDataset:
                     for name in _ARRAYS
                     if version == 1 or name in _LABELS or name in g
                 }
+                arrays.update({name: np.asarray(g[name][()]) for name in OPTIONAL_ARRAYS
+                               if name in g})
                 episodes.append(
                     Episode(
                         **arrays,

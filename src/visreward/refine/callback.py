@@ -138,6 +138,9 @@ class Refiner(BaseCallback):
                                       "demo_success_p": self._demo_p(), "refine_s": 0.0,
                                       "relabel_s": 0.0, "collapsed_at": []}
         self.history: list[dict[str, Any]] = []
+        self.after_round: Callable[[], None] | None = None
+        """Called after each round's relabelling (a demonstration run rescores its
+        demonstration transitions with the refined classifier)."""
 
     # ------------------------------------------------------------------ set-up
     def _on_training_start(self) -> None:
@@ -237,6 +240,8 @@ class Refiner(BaseCallback):
         t1 = time.perf_counter()
         if self.store is not None:
             self.relabel()
+        if self.after_round is not None:
+            self.after_round()
         relabel_s = time.perf_counter() - t1
         self.stats.update(clf_step=step, refine_loss=round(loss, 5),
                           demo_success_p=round(demo_p, 4),

@@ -1,0 +1,253 @@
+"""Demonstrations in the learner: a replay buffer that mixes recorded demonstration
+transitions into every gradient step's batch (RLPD's symmetric sampling, Ball et al. 2023).
+
+A run with ``demo_ratio`` R > 0 (off-policy algorithms only) keeps two stores:
+
+* the ordinary online replay buffer (SB3's :class:`ReplayBuffer`, which SBX uses too);
+* the demonstrations' transitions, (observation, action, next observation, reward), built
+  once from a recorded dataset (:func:`demo_transitions`).
+
+:meth:`DemoReplayBuffer.sample` returns, for **each** batch of ``batch_size`` rows,
+``round(R * batch_size)`` demonstration rows first, then online rows. SB3 samples one batch
+per gradient step; SBX samples all of a ``train`` call's batches at once and slices them in
+order, so the mix is laid out per batch, not across the concatenation.
+
+The demonstrations' rewards are the run's own reward: an oracle run's come from the
+recorded oracle measures, a visual run's from the classifier on the recorded frames (and
+are rescored after every refinement round, :class:`DemoScorer`). The transitions pickle
+with the buffer, so a checkpoint's ``replay_buffer.pkl`` carries them and a resumed run
+keeps them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.type_aliases import ReplayBufferSamples
+
+from visreward.errors import ConfigError
+from visreward.rewards.base import FrameClassifier, RewardSpec, head_outputs
+
+DEFAULT_DEMO_KINDS = ("expert", "slow-expert")
+"""The episode kinds whose transitions a run learns from unless told otherwise."""
+
+
+@dataclass(frozen=True)
+class DemoTransitions:
+    """The transitions of a dataset's chosen episodes (N rows).
+
+    Attributes:
+        obs, actions, next_obs: (N, S), (N, A), (N, S) float32; ``actions`` as recorded
+            (the env's units, not yet scaled to the policy's [-1, 1]).
+        frames: (N, H, W, 3) uint8, the frame after each step (what a visual reward scores).
+        measures: (N,) the oracle measure after each step (``None`` for recorded episodes).
+        episodes: how many episodes they came from.
+        dropped_first: episodes whose first step was dropped because the file predates the
+            recorded reset observation (see :attr:`visreward.demos.dataset.Episode.reset_state`).
+    """
+
+    obs: np.ndarray
+    actions: np.ndarray
+    next_obs: np.ndarray
+    frames: np.ndarray
+    measures: np.ndarray | None
+    episodes: int
+    dropped_first: int
+
+    def __len__(self) -> int:
+        return len(self.obs)
+
+
+def demo_transitions(ds: Any, kinds: Sequence[str] = DEFAULT_DEMO_KINDS) -> DemoTransitions:
+    """The transitions of ``ds``'s episodes of ``kinds`` (a :class:`DemoDataset`).
+
+    Step t's transition is (state before it, its action, the state after it); the state
+    before step 0 is the episode's ``reset_state``. An episode without one (a file
+    recorded before it was stored) loses its first transition, counted in
+    ``dropped_first``. Episodes without states or actions (recorded outside a simulator)
+    cannot give transitions: a :class:`ConfigError` says so.
+    """
+    eps = [e for e in ds.episodes if e.kind in kinds]
+    if not eps:
+        have = sorted({e.kind for e in ds.episodes})
+        raise ConfigError(f"the demonstrations hold no episode of kinds {list(kinds)} "
+                          f"(they hold {have}); choose others with --demo-kinds")
+    obs, acts, nxt, frames, measures = [], [], [], [], []
+    dropped = 0
+    for e in eps:
+        if e.states is None or e.actions is None:
+            raise ConfigError(f"a {e.kind!r} episode has no states or actions: demonstration "
+                              f"transitions need both (recorded videos hold frames only)")
+        states = np.asarray(e.states, np.float32)
+        if e.reset_state is None:
+            before, first = states[:-1], 1
+            dropped += 1
+        else:
+            before, first = np.concatenate([np.asarray(e.reset_state, np.float32)[None],
+                                            states[:-1]]), 0
+        obs.append(before)
+        acts.append(np.asarray(e.actions, np.float32)[first:])
+        nxt.append(states[first:])
+        frames.append(e.frames[first:])
+        measures.append(None if e.measures is None else np.asarray(e.measures)[first:])
+    return DemoTransitions(
+        obs=np.concatenate(obs), actions=np.concatenate(acts), next_obs=np.concatenate(nxt),
+        frames=np.concatenate(frames),
+        measures=None if any(m is None for m in measures) else np.concatenate(measures),
+        episodes=len(eps), dropped_first=dropped,
+    )
+
+
+def check_demo_ratio(ratio: Any, algo: str, off_policy: bool) -> None:
+    """A ratio in [0, 1), and > 0 only for an off-policy algorithm."""
+    if (not isinstance(ratio, (int, float)) or isinstance(ratio, bool)
+            or not 0 <= ratio < 1):
+        raise ConfigError(f"demo_ratio must be a number in [0, 1) (the share of each batch "
+                          f"drawn from the demonstrations), got {ratio!r}")
+    if ratio > 0 and not off_policy:
+        raise ConfigError(f"demo_ratio is for off-policy algorithms (ddpg, td3, sac), not "
+                          f"{algo}: {algo} has no replay buffer to mix demonstrations into")
+
+
+def check_demo_kinds(kinds: Any) -> None:
+    from visreward.demos.dataset import EPISODE_KINDS
+
+    if not isinstance(kinds, (list, tuple)) or not kinds:
+        raise ConfigError(f"demo_kinds must be a non-empty list of episode kinds, got {kinds!r}")
+    bad = [k for k in kinds if k not in EPISODE_KINDS]
+    if bad:
+        raise ConfigError(f"demo_kinds {bad} are not episode kinds; allowed: "
+                          f"{', '.join(EPISODE_KINDS)}")
+
+
+def oracle_demo_rewards(tr: DemoTransitions, reward: RewardSpec, task: Any) -> np.ndarray:
+    """An oracle reward of the transitions, from their recorded measures and the run's task
+    (so a run's ``--threshold`` applies to its demonstrations too)."""
+    if tr.measures is None:
+        raise ConfigError(f"oracle reward {reward.name!r} needs the demonstrations' oracle "
+                          f"measures, which recorded episodes do not have")
+    fn = {"oracle_dense": task.dense_reward, "oracle_sparse": task.sparse_reward}.get(
+        reward.info_key)
+    if fn is None:
+        raise ConfigError(f"reward {reward.name!r} has no rule for demonstrations")
+    return np.asarray([fn(float(m)) for m in tr.measures], np.float32)
+
+
+class DemoScorer:
+    """A visual reward of the demonstration frames under the live classifier.
+
+    A classifier that can embed (a refining run's) is run through its trunk once; each
+    :meth:`rewards` then applies the current tail only, as the refinement's relabelling of
+    the replay buffer does."""
+
+    def __init__(self, frames: np.ndarray, reward: RewardSpec, classifier: FrameClassifier,
+                 scale: float = 1.0, batch: int = 256) -> None:
+        self.reward, self.clf, self.scale = reward, classifier, float(scale)
+        embed = getattr(classifier, "embed", None)
+        self.emb = None if embed is None else embed(frames)
+        self.frames = frames if self.emb is None else None
+        self.batch = batch
+
+    def rewards(self) -> np.ndarray:
+        if self.emb is not None:
+            heads = self.clf.outputs_from_embedding(self.emb)  # type: ignore[attr-defined]
+        else:
+            assert self.frames is not None
+            parts = [head_outputs(self.clf, self.frames[i:i + self.batch])
+                     for i in range(0, len(self.frames), self.batch)]
+            heads = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        r = self.reward.reward_of(heads, self.clf.threshold) * self.scale
+        return np.asarray(r, np.float32)
+
+
+class DemoReplayBuffer(ReplayBuffer):
+    """SB3's replay buffer plus demonstration transitions, ``demo_ratio`` of every batch.
+
+    Built by the algorithm (``replay_buffer_class=DemoReplayBuffer``, ``replay_buffer_kwargs
+    ={"demo_ratio": R, "batch_size": B}``); :meth:`set_demos` then gives it the transitions.
+    A sample of ``k * batch_size`` rows is ``k`` batches, each of ``round(R * batch_size)``
+    demonstration rows followed by online rows. Demonstration rows never end an episode
+    (visreward's episodes only time out, and a time-out bootstraps).
+    """
+
+    def __init__(self, *args: Any, demo_ratio: float = 0.0, batch_size: int = 256,
+                 **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.demo_ratio = float(demo_ratio)
+        self.batch_size = int(batch_size)
+        self.demo_obs: np.ndarray | None = None
+        self.demo_actions: np.ndarray | None = None
+        self.demo_next_obs: np.ndarray | None = None
+        self.demo_rewards: np.ndarray | None = None
+
+    @property
+    def demo_size(self) -> int:
+        return 0 if self.demo_obs is None else len(self.demo_obs)
+
+    @property
+    def demo_per_batch(self) -> int:
+        return round(self.demo_ratio * self.batch_size)
+
+    def set_demos(self, tr: DemoTransitions, rewards: np.ndarray) -> None:
+        """Store ``tr`` with ``rewards`` (N,); actions scaled into the policy's [-1, 1] as
+        SB3 stores its own (clipped to the action space first)."""
+        space = self.action_space
+        assert isinstance(space, spaces.Box)
+        obs_shape = self.observations.shape[2:]
+        if tr.obs.shape[1:] != obs_shape:
+            raise ConfigError(f"the demonstrations' states have shape {tr.obs.shape[1:]}, the "
+                              f"run's observations {obs_shape}: are they of another task?")
+        if tr.actions.shape[1:] != space.shape:
+            raise ConfigError(f"the demonstrations' actions have shape {tr.actions.shape[1:]},"
+                              f" the run's action space {space.shape}")
+        low, high = space.low.astype(np.float32), space.high.astype(np.float32)
+        a = np.clip(tr.actions, low, high)
+        self.demo_obs = tr.obs.astype(self.observations.dtype)
+        self.demo_next_obs = tr.next_obs.astype(self.observations.dtype)
+        self.demo_actions = (2.0 * (a - low) / (high - low) - 1.0).astype(self.actions.dtype)
+        self.set_demo_rewards(rewards)
+
+    def set_demo_rewards(self, rewards: np.ndarray) -> None:
+        r = np.asarray(rewards, np.float32).reshape(-1)
+        if len(r) != self.demo_size:
+            raise ValueError(f"{len(r)} rewards for {self.demo_size} demonstration transitions")
+        self.demo_rewards = r
+
+    def sample(self, batch_size: int, env: Any = None) -> ReplayBufferSamples:
+        nd = self.demo_per_batch
+        if nd == 0 or self.demo_obs is None:
+            return super().sample(batch_size, env=env)
+        chunks = batch_size // self.batch_size if batch_size % self.batch_size == 0 else 0
+        if chunks == 0:  # a sample of another size: one batch at the ratio
+            chunks, per = 1, batch_size
+            nd = round(self.demo_ratio * batch_size)
+        else:
+            per = self.batch_size
+        online = super().sample(chunks * (per - nd), env=env)
+        demo = self._demo_samples(np.random.randint(0, self.demo_size, size=chunks * nd), env)
+
+        def mix(d: th.Tensor, o: th.Tensor) -> th.Tensor:
+            tail = d.shape[1:]
+            return th.cat([d.reshape(chunks, nd, *tail),
+                           o.reshape(chunks, per - nd, *tail)], 1).reshape(-1, *tail)
+
+        return ReplayBufferSamples(*(mix(d, o) for d, o in zip(demo[:5], online[:5],
+                                                                strict=True)))
+
+    def _demo_samples(self, idx: np.ndarray, env: Any) -> ReplayBufferSamples:
+        assert self.demo_obs is not None and self.demo_next_obs is not None
+        assert self.demo_actions is not None and self.demo_rewards is not None
+        data = (
+            self._normalize_obs(self.demo_obs[idx], env),
+            self.demo_actions[idx],
+            self._normalize_obs(self.demo_next_obs[idx], env),
+            np.zeros((len(idx), 1), dtype=self.dones.dtype),
+            self._normalize_reward(self.demo_rewards[idx].reshape(-1, 1), env),
+        )
+        return ReplayBufferSamples(*tuple(map(self.to_torch, data)))
