@@ -47,9 +47,13 @@ ACTION_NOISE: dict[str, Any] = {
 """``action_noise`` values: exploration noise of scale ``action_noise_std`` (off-policy)."""
 
 # keys consumed by visreward rather than passed to the SB3 constructor
-_OWN_KEYS = {"n_envs", "vec_env", "action_noise", "action_noise_std", "reward_scale"}
+_OWN_KEYS = {"n_envs", "vec_env", "action_noise", "action_noise_std", "reward_scale",
+             "bc_weight", "bc_qfilter"}
 """``reward_scale``: the training rewards are multiplied by it (not the learning curve's
-oracle returns, nor the evaluation's)."""
+oracle returns, nor the evaluation's). ``bc_weight`` (> 0) and ``bc_qfilter``: a
+behaviour-cloning term on the demonstration rows of the actor's batch (SAC on SBX, with
+``demo_ratio`` > 0; :mod:`visreward.agents.bc`)."""
+BC_KEYS = ("bc_weight", "bc_qfilter")
 
 
 def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
@@ -107,6 +111,7 @@ def check_hyperparams(algo: str, params: dict[str, Any], engine: str = DEFAULT_E
         v = params.get(key, default)
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not v > 0:
             raise ConfigError(f"{key} must be a number > 0, got {v!r}")
+    _check_bc(algo, params, engine)
     if bad:
         hints = []
         for k in bad:
@@ -115,6 +120,28 @@ def check_hyperparams(algo: str, params: dict[str, Any], engine: str = DEFAULT_E
         where = f" on engine {engine!r}" if engine != DEFAULT_ENGINE else ""
         raise ConfigError(f"unknown {algo} hyperparameter(s){where}: {', '.join(hints)}")
     eng.translate(algo, params)
+
+
+def _check_bc(algo: str, params: dict[str, Any], engine: str) -> None:
+    w = params.get("bc_weight", 0)
+    if not isinstance(w, (int, float)) or isinstance(w, bool) or w < 0:
+        raise ConfigError(f"bc_weight must be a number >= 0, got {w!r}")
+    q = params.get("bc_qfilter", False)
+    if not isinstance(q, bool):
+        raise ConfigError(f"bc_qfilter must be true or false, got {q!r}")
+    if (w or q) and (algo, engine) != ("sac", "sbx"):
+        raise ConfigError(f"bc_weight and bc_qfilter are implemented for sac on engine 'sbx', "
+                          f"not {algo} on {engine!r}")
+
+
+def model_class(algo: str, engine: str, params: dict[str, Any]) -> Any:
+    """The class a run of ``algo`` on ``engine`` with ``params`` trains and loads: the
+    engine's, or :class:`visreward.agents.bc.BCSAC` when ``bc_weight`` > 0."""
+    if params.get("bc_weight", 0):
+        from visreward.agents.bc import BCSAC
+
+        return BCSAC
+    return get_engine(engine).algo_class(algo)
 
 
 def build_model(
@@ -143,7 +170,7 @@ def build_model(
         std = float(params.get("action_noise_std", 0.1))
         kwargs["action_noise"] = ACTION_NOISE[noise](mean=np.zeros(n), sigma=std * np.ones(n))
     try:
-        model: BaseAlgorithm = eng.algo_class(algo)(
+        model: BaseAlgorithm = model_class(algo, engine, params)(
             policy,
             env,
             seed=seed,
@@ -153,6 +180,9 @@ def build_model(
             **kwargs,
             **(extra or {}),
         )
-        return model
     except TypeError as exc:
         raise ConfigError(f"bad hyperparameter for {algo}: {exc}") from None
+    for key in BC_KEYS:  # attributes, saved with the model
+        if key in params:
+            setattr(model, key, params[key])
+    return model

@@ -67,6 +67,24 @@ def run_oracle_episodes(
     return succ, lens, rets, final
 
 
+SKILL_LEVEL = 0.8
+"""The learning-curve success rate whose first crossing is a run's time to skill."""
+
+
+def time_to_skill(curve: Path, level: float = SKILL_LEVEL) -> dict[str, Any] | None:
+    """The environment step and wall time (s, training and curve evaluations, across
+    resumes) of the first learning-curve point at or above ``level`` success; ``None``
+    when the curve never got there."""
+    if not curve.exists():
+        return None
+    with curve.open(newline="") as f:
+        for row in csv.DictReader(f):
+            if float(row["success_rate"]) >= level:
+                return {"level": level, "step": int(float(row["step"])),
+                        "wall_s": float(row["wall_s"])}
+    return None
+
+
 def _append_csv(path: Path, fields: tuple[str, ...], row: dict[str, Any]) -> None:
     """Append ``row``; to a file begun by an older version (a resumed run), in that file's
     own columns, so that no row is written out of line with its header."""

@@ -96,10 +96,11 @@ def demo_transitions(ds: Any, kinds: Sequence[str] = DEFAULT_DEMO_KINDS) -> Demo
         nxt.append(states[first:])
         frames.append(e.frames[first:])
         measures.append(None if e.measures is None else np.asarray(e.measures)[first:])
+    known = [m for m in measures if m is not None]
     return DemoTransitions(
         obs=np.concatenate(obs), actions=np.concatenate(acts), next_obs=np.concatenate(nxt),
         frames=np.concatenate(frames),
-        measures=None if any(m is None for m in measures) else np.concatenate(measures),
+        measures=np.concatenate(known) if len(known) == len(measures) else None,
         episodes=len(eps), dropped_first=dropped,
     )
 
@@ -251,3 +252,19 @@ class DemoReplayBuffer(ReplayBuffer):
             self._normalize_reward(self.demo_rewards[idx].reshape(-1, 1), env),
         )
         return ReplayBufferSamples(*tuple(map(self.to_torch, data)))
+
+
+def buffer_kwargs(ratio: float) -> dict[str, Any]:
+    """The constructor arguments that give an off-policy model a :class:`DemoReplayBuffer`."""
+    return {"replay_buffer_class": DemoReplayBuffer,
+            "replay_buffer_kwargs": {"demo_ratio": float(ratio)}}
+
+
+def attach_demos(model: Any, tr: DemoTransitions, rewards: np.ndarray) -> None:
+    """Give a model built with :func:`buffer_kwargs` its demonstration transitions."""
+    rb = model.replay_buffer
+    if not isinstance(rb, DemoReplayBuffer):
+        raise TypeError(f"the model's replay buffer is a {type(rb).__name__}, not a "
+                        f"DemoReplayBuffer (build it with buffer_kwargs)")
+    rb.batch_size = int(model.batch_size)
+    rb.set_demos(tr, rewards)

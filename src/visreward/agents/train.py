@@ -12,7 +12,8 @@ A run folder holds::
     classifier.pt      refining runs: the final classifier version (classifiers/: each one,
                        classifiers/step-<N>.pt; queries/: the frames a query run asked about)
     .lock              held while a process trains the run (one writer per run folder)
-    train.json         written last: wall time, steps/s, reward-health summary
+    train.json         written last: wall time, steps/s, reward-health summary, time to
+                       skill (step and wall time of the first curve point at 80% success)
 """
 
 from __future__ import annotations
@@ -30,20 +31,22 @@ import torch
 from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
-from visreward.agents.algos import build_model, check_hyperparams, hyperparams
+from visreward.agents.algos import build_model, check_hyperparams, hyperparams, model_class
 from visreward.agents.callbacks import (
     Checkpoint,
     CurveHook,
     LearningCurve,
     RewardHealth,
+    time_to_skill,
     truncate_csv,
 )
 from visreward.agents.checkpoints import CheckpointRef, load_latest, save_checkpoint
 from visreward.agents.demo_buffer import (
     DEFAULT_DEMO_KINDS,
-    DemoReplayBuffer,
     DemoScorer,
     DemoTransitions,
+    attach_demos,
+    buffer_kwargs,
     demo_transitions,
     oracle_demo_rewards,
 )
@@ -204,6 +207,9 @@ def train_run(
         assert classifier is not None
         refining = prepare_refinement(spec, classifier, demos)
         classifier = refining.clf
+    if params.get("bc_weight") and not spec.demo_ratio:
+        raise ConfigError("bc_weight clones the demonstration rows of each batch: it needs "
+                          "demo_ratio > 0 (--demo-ratio R)")
     learner_demos = prepare_learner_demos(spec, classifier, demos) if spec.demo_ratio else None
     ensure_dir(out, "run folder")
     with FolderLock(out, "run folder", wait=lock_wait):
@@ -257,7 +263,7 @@ class LearnerDemos:
                 "first_step_dropped": self.transitions.dropped_first}
 
 
-def prepare_learner_demos(spec: RunSpec, classifier: FrameClassifier | None,
+def prepare_learner_demos(spec: RunSpec, classifier: FrameClassifier | None = None,
                           demos: str | None = None) -> LearnerDemos:
     """Load and check a ``demo_ratio`` run's demonstrations and score them with the run's
     reward (a visual reward through the classifier, never an oracle field)."""
@@ -388,7 +394,7 @@ def _train_locked(
     # subproc: each env steps and renders in its own process (the classifier stays here)
     venv = make_vec_env(spec, n, classifier, subprocess=params.get("vec_env") == "subproc",
                         reward_scale=reward_scale)
-    cls = get_engine(spec.engine).algo_class(spec.algo)
+    cls = model_class(spec.algo, spec.engine, params)
 
     refiner = None
     if refining is not None:
@@ -400,14 +406,17 @@ def _train_locked(
                           reward_scale=reward_scale)
         scorer = None if learner_demos is None else learner_demos.scorer
         if scorer is not None:  # the demonstrations' rewards follow the refined classifier
-            refiner.after_round = lambda: refiner.model.replay_buffer.set_demo_rewards(
-                scorer.rewards())
+            def rescore() -> None:
+                rb: Any = refiner.model.replay_buffer  # type: ignore[attr-defined]
+                rb.set_demo_rewards(scorer.rewards())
+
+            refiner.after_round = rescore
 
     def load(ref: CheckpointRef) -> Any:
         m = cls.load(ref.model, env=venv, device="cpu")
         if isinstance(m, OffPolicyAlgorithm) and ref.buffer.exists():
             m.load_replay_buffer(ref.buffer)
-        if learner_demos is not None and getattr(m.replay_buffer, "demo_size", 0) == 0:
+        if learner_demos is not None and not getattr(m.replay_buffer, "demo_size", 0):
             raise ValueError("its replay buffer holds no demonstration transitions")
         if refiner is not None:  # its classifier version and stored embeddings
             if not (ref.path / "refine_state.npz").exists():
@@ -424,16 +433,12 @@ def _train_locked(
         for name in ("curve.csv", "health.csv"):
             truncate_csv(out / name, start_steps)
     else:
-        buffer_kw = None if learner_demos is None else {
-            "replay_buffer_class": DemoReplayBuffer,
-            "replay_buffer_kwargs": {"demo_ratio": spec.demo_ratio}}
         model = build_model(
             spec.algo, venv, params, spec.seed, str(out / "tb"), verbose, spec.engine,
-            extra=buffer_kw,
+            extra=None if learner_demos is None else buffer_kwargs(spec.demo_ratio),
         )
         if learner_demos is not None:
-            model.replay_buffer.batch_size = int(model.batch_size)
-            model.replay_buffer.set_demos(learner_demos.transitions, learner_demos.rewards)
+            attach_demos(model, learner_demos.transitions, learner_demos.rewards)
         for name in ("curve.csv", "health.csv"):
             (out / name).unlink(missing_ok=True)
 
@@ -491,6 +496,7 @@ def _train_locked(
         "n_envs": n,
         "torch_threads": torch.get_num_threads(),
         "health": health_summary(out),
+        "time_to_skill": time_to_skill(out / "curve.csv"),
     }
     if curve.stopped:
         result["stopped_early"] = True

@@ -67,6 +67,11 @@ class RefinableClassifier:
 
     # ---------------------------------------------------------------- FrameClassifier
     @property
+    def metadata(self) -> dict[str, Any]:
+        """The current version's metadata (the checkpoint's, as loaded)."""
+        return dict(self.clf.metadata)
+
+    @property
     def threshold(self) -> float:
         return self.clf.threshold
 

@@ -1,0 +1,132 @@
+"""SAC with a behaviour-cloning term on the demonstrations (SBX), beyond the paper.
+
+Nair et al. (2018, "Overcoming exploration in reinforcement learning with demonstrations")
+add to the actor's loss a behaviour-cloning term on the demonstration part of each batch,
+optionally with a *Q-filter*: a demonstration action is cloned only where the critic rates
+it above the policy's own. :class:`BCSAC` is SBX's SAC with that term:
+
+    actor loss = mean(alpha * log pi(a|s) - min Q(s, a))                       (SAC's)
+               + bc_weight * sg(mean |min Q(s, a)|) * mean_demo |a - a_demo|^2  (BC)
+
+``a`` is the actor's reparameterised sample and the demo rows are the first
+``round(demo_ratio * batch_size)`` rows of each batch, where
+:class:`~visreward.agents.demo_buffer.DemoReplayBuffer` puts them. The BC term is scaled by
+the (gradient-stopped) mean |Q| of the batch, as TD3+BC (Fujimoto & Gu 2021) normalises
+its two terms, so that ``bc_weight`` keeps its meaning whatever the reward's scale.
+
+Hyperparameter keys (visreward's own, see :mod:`visreward.agents.algos`): ``bc_weight``
+(> 0 selects this class; SAC on the ``sbx`` engine, with ``demo_ratio`` > 0) and
+``bc_qfilter`` (bool).
+"""
+
+from __future__ import annotations
+
+from functools import partial
+from typing import Any
+
+import flax
+import jax
+import jax.numpy as jnp
+from sbx import SAC
+
+
+class BCSAC(SAC):
+    """SBX's SAC whose actor also clones the batch's demonstration actions (see the module
+    docstring). ``bc_weight`` and ``bc_qfilter`` are attributes (saved with the model)."""
+
+    bc_weight: float = 0.0
+    bc_qfilter: bool = False
+
+    def train(self, gradient_steps: int, batch_size: int) -> None:
+        n_demo = int(getattr(self.replay_buffer, "demo_per_batch", 0))
+        # SAC.train calls self._train(...): for this call, the BC variant with its settings
+        self._train = partial(type(self)._bc_train, n_demo=n_demo,  # type: ignore[method-assign,assignment]
+                              bc_weight=float(self.bc_weight), qfilter=bool(self.bc_qfilter))
+        try:
+            super().train(gradient_steps, batch_size)
+        finally:
+            del self._train
+
+    @staticmethod
+    @partial(jax.jit, static_argnames=["n_demo", "bc_weight", "qfilter"])
+    def update_actor_bc(actor_state: Any, qf_state: Any, ent_coef_state: Any,
+                        observations: jax.Array, actions: jax.Array, key: jax.Array,
+                        n_demo: int, bc_weight: float, qfilter: bool) -> Any:
+        key, dropout_key, noise_key = jax.random.split(key, 3)
+
+        def q_min(obs: jax.Array, act: jax.Array) -> jax.Array:
+            q = qf_state.apply_fn(qf_state.params, obs, act, rngs={"dropout": dropout_key})
+            return jnp.min(q, axis=0)
+
+        def actor_loss(params: flax.core.FrozenDict) -> tuple[jax.Array, jax.Array]:
+            dist = actor_state.apply_fn(params, observations)
+            pi = dist.sample(seed=noise_key)
+            log_prob = dist.log_prob(pi).reshape(-1, 1)
+            min_qf_pi = q_min(observations, pi)
+            ent_coef_value = ent_coef_state.apply_fn({"params": ent_coef_state.params})
+            loss = (ent_coef_value * log_prob - min_qf_pi).mean()
+            err = ((pi[:n_demo] - actions[:n_demo]) ** 2).sum(axis=-1)
+            if qfilter:
+                q_demo = q_min(observations[:n_demo], actions[:n_demo])[:, 0]
+                keep = jax.lax.stop_gradient(q_demo > min_qf_pi[:n_demo, 0])
+                err = err * keep.astype(err.dtype)
+            scale = jax.lax.stop_gradient(jnp.abs(min_qf_pi).mean())
+            return loss + bc_weight * scale * err.mean(), -log_prob.mean()
+
+        (loss_value, entropy), grads = jax.value_and_grad(actor_loss, has_aux=True)(
+            actor_state.params)
+        actor_state = actor_state.apply_gradients(grads=grads)
+        return actor_state, qf_state, loss_value, key, entropy
+
+    @classmethod
+    @partial(jax.jit, static_argnames=["cls", "gradient_steps", "policy_delay",
+                                       "policy_delay_offset", "n_demo", "bc_weight", "qfilter"])
+    def _bc_train(cls, tau: float, target_entropy: Any, gradient_steps: int, data: Any,
+                  policy_delay: int, policy_delay_offset: int, qf_state: Any, actor_state: Any,
+                  ent_coef_state: Any, key: jax.Array, *, n_demo: int, bc_weight: float,
+                  qfilter: bool) -> Any:
+        """SBX SAC's ``_train`` (the same loop of critic, target and delayed actor updates
+        over the batches of ``data``), the actor's update with the BC term."""
+        batch_size = data.observations.shape[0] // gradient_steps
+        zero = jnp.array(0.0)
+        info0 = {"actor_loss": zero, "qf_loss": zero, "ent_coef_loss": zero,
+                 "ent_coef_value": zero}
+        carry = {"actor_state": actor_state, "qf_state": qf_state,
+                 "ent_coef_state": ent_coef_state, "key": key, "info": info0}
+
+        def one_update(i: int, carry: dict[str, Any]) -> dict[str, Any]:
+            def rows(x: jax.Array) -> jax.Array:
+                return jax.lax.dynamic_slice_in_dim(x, i * batch_size, batch_size)
+
+            obs, act = rows(data.observations), rows(data.actions)
+            qf, (qf_loss, ent_value), k = cls.update_critic(
+                carry["actor_state"], carry["qf_state"], carry["ent_coef_state"], obs, act,
+                rows(data.next_observations), rows(data.rewards), rows(data.dones),
+                rows(data.discounts), carry["key"])
+            qf = cls.soft_update(tau, qf)
+
+            def actor_step(operand: Any) -> Any:
+                a_state, q_state, e_state, k = operand
+                a_state, q_state, a_loss, k, entropy = cls.update_actor_bc(
+                    a_state, q_state, e_state, obs, act, k, n_demo, bc_weight, qfilter)
+                e_state, e_loss = cls.update_temperature(target_entropy, e_state, entropy)
+                return a_state, q_state, e_state, a_loss, e_loss, k
+
+            def no_step(operand: Any) -> Any:
+                a_state, q_state, e_state, k = operand
+                return (a_state, q_state, e_state, carry["info"]["actor_loss"],
+                        carry["info"]["ent_coef_loss"], k)
+
+            a_state, qf, e_state, a_loss, e_loss, k = jax.lax.cond(
+                (policy_delay_offset + i) % policy_delay == 0, actor_step, no_step,
+                (carry["actor_state"], qf, carry["ent_coef_state"], k))
+            info = {"actor_loss": a_loss, "qf_loss": qf_loss, "ent_coef_loss": e_loss,
+                    "ent_coef_value": ent_value}
+            return {"actor_state": a_state, "qf_state": qf, "ent_coef_state": e_state,
+                    "key": k, "info": info}
+
+        out = jax.lax.fori_loop(0, gradient_steps, one_update, carry)
+        info = out["info"]
+        return (out["qf_state"], out["actor_state"], out["ent_coef_state"], out["key"],
+                (info["actor_loss"], info["qf_loss"], info["ent_coef_loss"],
+                 info["ent_coef_value"]))
