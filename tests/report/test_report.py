@@ -209,3 +209,46 @@ def test_reward_column_is_the_plain_name_of_a_tagged_run(store):
     tagged = df[df.slug.str.contains("@")]
     assert len(tagged) == len(SEEDS) and set(tagged.reward) == {"visual-dense"}
     assert set(tagged.reward_arch) == {"tcnn"}
+
+
+def test_demonstrations_section_compares_each_reward_with_and_without(tmp_path):
+    """Runs with demo_ratio 0.5 and 0 of the same reward: the section gives each arm's
+    success and time to skill, and per reward a paired Wilcoxon test (scipy's) and the
+    probability of improvement; the paper's tables keep the ratio-0 runs only."""
+    succ = {}
+    for t in TASKS:
+        for r in ("sparse", "visual-sparse"):
+            for ratio in (0.0, 0.5):
+                for s in (0, 1, 2):
+                    sr = round((0.9 if ratio else 0.1) - 0.05 * s - 0.1 * TASKS.index(t), 3)
+                    succ[(t, r, ratio, s)] = sr
+                    slug = f"{r}+demos0.5" if ratio else r
+                    d = tmp_path / "runs" / t / "sac" / slug / f"seed{s}"
+                    d.mkdir(parents=True)
+                    skill = {"level": 0.8, "step": 5000 + 1000 * s, "wall_s": 600.0} \
+                        if ratio else None
+                    visual = get_reward(r).visual
+                    (d / "result.json").write_text(json.dumps({
+                        "spec": {"task": t, "algo": "sac", "reward": r, "seed": s,
+                                 "steps": 1000, "demo_ratio": ratio,
+                                 "classifier": f"x/{t}-tcnn.pt" if visual else None},
+                        "train": {"steps": 1000, "wall_s": 60.0, "steps_per_s": 10.0,
+                                  "time_to_skill": skill,
+                                  "health": {"agreement": 0.99, "exploitation_suspected": False}
+                                  if visual else {}},
+                        "eval": {"success_rate": sr, "mean_episode_length": 50,
+                                 "test_ms_per_step": 1.0}}))
+    text = write_report(tmp_path).read_text()
+    section = text.split("## Demonstrations in the learner")[1]
+    with_demos = [succ[(t, "sparse", 0.5, s)] for t in TASKS for s in (0, 1, 2)]
+    without = [succ[(t, "sparse", 0.0, s)] for t in TASKS for s in (0, 1, 2)]
+    p = stats.wilcoxon(with_demos, without).pvalue
+    row = next(line for line in section.splitlines() if line.startswith("| sparse | 0.5 |"))
+    cells = [c.strip() for c in row.split("|")[1:-1]]
+    assert cells[2] == "6" and float(cells[5]) == pytest.approx(p, abs=5e-4)
+    assert float(cells[6]) == 1.0  # every run with demonstrations beats its pair
+    arm = next(line for line in section.splitlines()
+               if line.startswith("| pendulum | sac | visual-sparse@tcnn | 0.5 |"))
+    assert "85.0 ± 4.1" in arm and "3/3: 6000 steps, 10.0 min" in arm and "| 0.99 |" in arm
+    table4 = text.split("## Table 4")[1].split("##")[0]
+    assert "85.0" not in table4  # the paper's tables hold the ratio-0 runs only

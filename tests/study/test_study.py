@@ -124,7 +124,8 @@ def test_added_runspec_fields_keep_stored_digests(tmp_path):
     spec = RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, steps=10)
     # listed here, not read from RunSpec, so that a field added without joining
     # ADDED_FIELDS (and so changing every stored digest) fails this test
-    added = ("tag", "engine", "refine", "refine_every", "queries", "demos", "refine_options")
+    added = ("tag", "engine", "refine", "refine_every", "queries", "demos", "refine_options",
+             "demo_ratio", "demo_kinds")
     assert added == RunSpec.ADDED_FIELDS
     before = {k: v for k, v in spec.to_dict().items() if k not in added}
     key = json.dumps([before, 5, ""], sort_keys=True, default=str)

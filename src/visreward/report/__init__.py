@@ -16,6 +16,7 @@ import pandas as pd
 from visreward.io import write_text_atomic
 from visreward.report.curves import plot_curves
 from visreward.report.stats import (
+    improvement,
     paired,
     refine_improvement,
     reward_tests,
@@ -178,6 +179,76 @@ def _refine_section(df: pd.DataFrame) -> list[str]:
     return [*lines, ""]
 
 
+def _skill(r: pd.DataFrame) -> str:
+    """Runs that reached 80% on their learning curve, and their median time to it."""
+    hit = r.dropna(subset=["skill_step"])
+    if not len(hit):
+        return f"0/{len(r)}"
+    return (f"{len(hit)}/{len(r)}: {hit.skill_step.median():.0f} steps, "
+            f"{hit.skill_wall_s.median() / 60:.1f} min")
+
+
+def _demos_section(df: pd.DataFrame) -> list[str]:
+    """Demonstrations in the learner (visreward.agents.demo_buffer): each reward trained
+    without (ratio 0, the paper's) and with demonstration transitions in every batch."""
+    ratios = sorted(set(df.demo_ratio))
+    if len(ratios) < 2:
+        return []
+    lines = [
+        "## Demonstrations in the learner: each batch's share of demonstration transitions",
+        "",
+        "Per task, algorithm and reward: oracle success on the test episodes (%, mean ± std "
+        "over seeds); time to skill, the runs whose learning curve reached 80% success and "
+        "the median step and training wall time (minutes, curve evaluations included) of "
+        "their first such point; visual/oracle agreement on the visited states (mean) and "
+        "exploitation flags; training steps/s.",
+        "",
+        "| task | algo | reward | demo ratio | success % | time to 80% | agreement | flags "
+        "| steps/s |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    label = df.reward + df.reward_arch.map(lambda a: f"@{a}" if a else "")
+    for (task, algo, reward), g in df.assign(label=label).groupby(
+            ["task", "algo", "label"], sort=False):
+        for ratio in ratios:
+            r = g[g.demo_ratio == ratio]
+            if not len(r):
+                continue
+            v = 100 * r.success_rate
+            vis = r.agreement.notna().any()
+            flags = int((r.exploitation_suspected == True).sum())  # noqa: E712
+            lines.append(
+                f"| {task} | {algo} | {reward} | {ratio:g} | {v.mean():.1f} ± "
+                f"{v.std(ddof=0):.1f} | {_skill(r)} | "
+                f"{_p(r.agreement.mean()) if vis else '–'} | "
+                f"{f'{flags}/{len(r)}' if vis else '–'} | {r.steps_per_s.mean():.0f} |")
+    lines += [
+        "",
+        "Each ratio against 0, per reward: paired Wilcoxon test on (task, algorithm, "
+        "classifier, seed), and rliable's probability of improvement (stratified bootstrap "
+        "95% CI):",
+        "",
+        "| reward | ratio vs 0 | n | mean with | mean without | p | P(with > without) | "
+        "95% CI | note |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    keys = ("task", "algo", "reward", "reward_arch", "seed")
+    for reward, g in df.groupby("reward", sort=False):
+        for ratio in ratios[1:]:
+            x, y = paired(g, "demo_ratio", ratio, 0.0, "success_rate", keys)
+            t = wilcoxon(x, y)
+            try:
+                poi = improvement(g, "demo_ratio", ratio, 0.0,
+                                  ["algo", "reward", "reward_arch", "seed"])
+            except Exception:  # rliable needs a full matrix
+                poi = None
+            pp, ci = ("–", "–") if poi is None else (
+                f"{poi['point']:.3f}", f"[{poi['ci_low']:.3f}, {poi['ci_high']:.3f}]")
+            lines.append(f"| {reward} | {ratio:g} | {t['n']} | {_p(t['mean_a'])} | "
+                         f"{_p(t['mean_b'])} | {_p(t['p'])} | {pp} | {ci} | {t['warning']} |")
+    return [*lines, ""]
+
+
 def _differences(df: pd.DataFrame) -> list[str]:
     from visreward.report.paper import PAPER_TABLE4
 
@@ -294,10 +365,15 @@ def write_report(root: str | Path) -> Path:
     df["refine"] = df.refine.fillna("off").astype(str)
     if "labels_used" not in df:
         df["labels_used"] = 0
+    for col in ("demo_ratio", "skill_step", "skill_wall_s"):  # older results.csv files
+        if col not in df:
+            df[col] = 0.0 if col == "demo_ratio" else float("nan")
+    df["demo_ratio"] = df.demo_ratio.fillna(0.0).astype(float)
     df = study_order(df, meta.get("config", {}))
     primary = primary_arch(df, meta.get("config", {}))
     everything = df
-    df = df[df.refine == "off"]  # the paper's system; refinement has its own section
+    # the paper's system; refinement and demonstrations in the learner have their sections
+    df = df[(df.refine == "off") & (df.demo_ratio == 0)]
     visual = visual_mask(df.reward)
     df = df[~visual | (df.reward_arch == primary) | (df.reward_arch == "")]
     curves = plot_curves(root, root / "curves.png", df)
@@ -343,7 +419,9 @@ def write_report(root: str | Path) -> Path:
             ]
         write_text_atomic(root / "tables" / "table5.tex", latex(h5, r5, "Training and test times"))
         lines += _stats_section(df) + _health_section(everything) + _differences(df)
-        lines += _downstream_section(everything[everything.refine == "off"], primary)
-        lines += _refine_section(everything)
+        paper_demos = everything[everything.demo_ratio == 0]
+        lines += _downstream_section(paper_demos[paper_demos.refine == "off"], primary)
+        lines += _refine_section(paper_demos)
+        lines += _demos_section(everything[everything.refine == "off"])
     write_text_atomic(root / "report.md", "\n".join(lines))
     return root / "report.md"

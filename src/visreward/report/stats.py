@@ -14,7 +14,7 @@ MIN_N_WILCOXON = 6
 
 
 def paired(
-    df: pd.DataFrame, column: str, a: str, b: str, by: str, keys: tuple[str, ...]
+    df: pd.DataFrame, column: str, a: Any, b: Any, by: str, keys: tuple[str, ...]
 ) -> tuple[np.ndarray, np.ndarray]:
     """Success rates of ``a`` and ``b`` (values of ``column``) paired on ``keys``."""
     left = df[df[column] == a].set_index(list(keys))[by]
@@ -118,13 +118,21 @@ def refine_improvement(df: pd.DataFrame, mode: str, reps: int = 1000, seed: int 
     """rliable's probability that refinement ``mode`` improves on ``off`` (95% CI), over
     runs paired on (task, algorithm, reward, classifier, seed); one task column per task.
     ``None`` without a full pair on every task."""
+    return improvement(df, "refine", mode, "off", ["algo", "reward", "reward_arch", "seed"],
+                       reps, seed)
+
+
+def improvement(df: pd.DataFrame, column: str, a_value: Any, b_value: Any, keys: list[str],
+                reps: int = 1000, seed: int = 0) -> dict[str, Any] | None:
+    """rliable's probability that the runs with ``column == a_value`` improve on those with
+    ``b_value`` in success (stratified bootstrap 95% CI), paired on ``keys``, one task
+    column per task; ``None`` without a full pair on every task."""
     from rliable import library as rly
     from rliable import metrics
 
-    keys = ["algo", "reward", "reward_arch", "seed"]
     mats = []
-    for m in (mode, "off"):
-        g = df[df.refine == m]
+    for m in (a_value, b_value):
+        g = df[df[column] == m]
         piv = g.pivot_table(index=keys, columns="task", values="success_rate")
         mats.append(piv)
     common = mats[0].index.intersection(mats[1].index)

@@ -37,7 +37,12 @@ RESULT_COLUMNS = (
     "reward_arch",
     "refine",
     "labels_used",
+    "demo_ratio",
+    "skill_step",
+    "skill_wall_s",
 )
+"""``skill_step`` / ``skill_wall_s``: the run's time to skill (the environment step and wall
+time of its first learning-curve point at 80% success; empty when it never got there)."""
 
 
 def visual_mask(rewards: pd.Series) -> pd.Series:
@@ -89,6 +94,9 @@ def gather_results(root: str | Path, paths: Iterable[Path] | None = None) -> pd.
                 "reward_arch": _arch_of(s),
                 "refine": s.get("refine", "off"),
                 "labels_used": (tr.get("refine") or {}).get("labels_used", 0),
+                "demo_ratio": float(s.get("demo_ratio", 0.0)),
+                "skill_step": (tr.get("time_to_skill") or {}).get("step"),
+                "skill_wall_s": (tr.get("time_to_skill") or {}).get("wall_s"),
             }
         )
     df = pd.DataFrame(rows, columns=list(RESULT_COLUMNS))

@@ -62,6 +62,12 @@ class StudyConfig:
         queries: the label budget of each ``query`` run.
         refine_options: refinement settings of every refining run that differ from the
             defaults (:class:`visreward.refine.RefineSettings`), e.g. ``{updates: 200}``.
+        demo_ratio: shares of each batch drawn from the training demonstrations'
+            transitions (:mod:`visreward.agents.demo_buffer`), a grid axis of the off-policy
+            runs: ``[0]`` (the paper's), or e.g. ``[0, 0.5]`` to train each such run without
+            and with demonstrations in the learner (on-policy runs only at 0).
+        demo_kinds: the episode kinds those transitions come from (default: expert and
+            slow-expert).
     """
 
     name: str
@@ -94,6 +100,8 @@ class StudyConfig:
     refine_every: int = 2500
     queries: int = 100
     refine_options: dict[str, Any] = field(default_factory=dict)
+    demo_ratio: tuple[float, ...] = (0.0,)
+    demo_kinds: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         """Validate every field; one :class:`ConfigError` names every bad value."""
@@ -249,9 +257,31 @@ def _check(c: StudyConfig) -> list[str]:
         RefineSettings.from_options(c.refine_options)
     except ConfigError as exc:
         errors.append(str(exc))
+    errors += _check_demo_axis(c.demo_ratio, c.demo_kinds)
     res = c.resources
     if not isinstance(res, dict) or set(res) - {"num_cpus", "num_gpus"}:
         errors.append(f"resources takes num_cpus and num_gpus, got {res!r}")
+    return errors
+
+
+def _check_demo_axis(ratios: Any, kinds: Any) -> list[str]:
+    from visreward.agents.demo_buffer import check_demo_kinds, check_demo_ratio
+
+    if not isinstance(ratios, (list, tuple)) or not ratios:
+        return [f"demo_ratio must be a non-empty list of ratios, got {ratios!r}"]
+    errors = []
+    for r in ratios:
+        try:
+            check_demo_ratio(r, "", True)
+        except ConfigError as exc:
+            errors.append(str(exc))
+    if len(set(ratios)) != len(ratios):
+        errors.append(f"demo_ratio must not repeat a ratio, got {list(ratios)!r}")
+    if kinds is not None:
+        try:
+            check_demo_kinds(kinds)
+        except ConfigError as exc:
+            errors.append(str(exc))
     return errors
 
 
@@ -275,9 +305,11 @@ def parse_config(d: Any, source: str = "<dict>") -> StudyConfig:
             errors.append(f"missing key {key!r}")
     kwargs = {k: v for k, v in d.items() if k in known}
     for key in ("tasks", "algorithms", "rewards", "seeds", "classifiers", "reward_classifiers",
-                "plugins", "refine"):
+                "plugins", "refine", "demo_ratio", "demo_kinds"):
         if isinstance(kwargs.get(key), list):
             kwargs[key] = tuple(kwargs[key])
+    if isinstance(kwargs.get("demo_ratio"), (int, float)):
+        kwargs["demo_ratio"] = (kwargs["demo_ratio"],)  # one ratio
     refine = kwargs.get("refine")
     if isinstance(refine, (str, bool)):
         refine = kwargs["refine"] = (refine,)  # one mode

@@ -45,16 +45,27 @@ def _refine_fields(cfg: StudyConfig, mode: str) -> dict[str, Any]:
             "refine_options": dict(cfg.refine_options)}
 
 
+def _demo_fields(cfg: StudyConfig, ratio: float) -> dict[str, Any]:
+    """A run's demonstration fields: none at ratio 0 (so such runs keep their hashes)."""
+    if not ratio:
+        return {}
+    kinds = None if cfg.demo_kinds is None else list(cfg.demo_kinds)
+    return {"demo_ratio": float(ratio), "demo_kinds": kinds}
+
+
 def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
+    from visreward.agents.algos import ALGORITHMS
+
     specs = []
     for task in cfg.tasks:
         for algo in cfg.algorithms:
+            ratios = cfg.demo_ratio if ALGORITHMS.get(algo).off_policy else (0.0,)
             for reward in cfg.rewards:
                 spec_r = get_reward(reward)
                 visual = spec_r.visual
                 modes = cfg.refine if visual else ("off",)
-                for arch, mode, seed in itertools.product(
-                    cfg.reward_classifiers if visual else (None,), modes, cfg.seeds
+                for arch, mode, ratio, seed in itertools.product(
+                    cfg.reward_classifiers if visual else (None,), modes, ratios, cfg.seeds
                 ):
                     specs.append(
                         RunSpec(
@@ -71,6 +82,7 @@ def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
                             tag=arch or "",
                             engine=cfg.engine,
                             **_refine_fields(cfg, mode),
+                            **_demo_fields(cfg, ratio),
                         )
                     )
     return specs
@@ -359,9 +371,10 @@ def _run_locked(cfg: StudyConfig, store: Store, be: Any, backend: str, workers: 
             "eval_episodes": cfg.eval_episodes,
             "torch_threads": threads_per_worker(workers),
             "digest": digests[s.slug],
-            # a refining run's positives: the study's training demos (not in its hash, so
-            # that moving the study folder leaves its runs done)
-            "demos": str(store.demos(s.task, "train")) if s.refine != "off" else None,
+            # a refining run's positives and a demo run's transitions: the study's training
+            # demos (not in its hash, so that moving the study folder leaves its runs done)
+            "demos": (str(store.demos(s.task, "train")) if s.refine != "off" or s.demo_ratio
+                      else None),
             **for_workers(),  # the worker imports the driver's plugins first
         }
         for s in todo
