@@ -566,7 +566,9 @@ def build_parser() -> argparse.ArgumentParser:
     st = sub.add_parser("study", help="run a grid of runs and report it like the paper")
     ssub = st.add_subparsers(dest="study_command", required=True)
     sr = ssub.add_parser("run", help="run (or resume) a study")
-    sr.add_argument("config", help="a preset (quick, reduced, paper, robot) or a YAML file")
+    from visreward.study.config import PRESETS
+
+    sr.add_argument("config", help=f"a preset ({', '.join(PRESETS)}) or a YAML file")
     sr.add_argument("--out", default=None, help="study folder (default: studies/<name>)")
     sr.add_argument("--backend", choices=("local", "ray"), default=None)
     sr.add_argument("--workers", type=_positive_int, default=None)

@@ -218,3 +218,17 @@ def test_demo_ratio_is_in_the_run_identity_only_when_set():
     assert s.slug == "pendulum/sac/dense+demos0.5/seed0"
     with pytest.raises(ConfigError, match="demo_kinds"):
         RunSpec(**base, demo_kinds=["expert"])
+
+
+def test_demonstration_runs_read_the_packaged_demonstration_entries():
+    """``<task>+demos@<engine>`` applies to demonstration runs on that engine only; a task
+    variant (fetch-reach-goal) reads the entries of the task it varies."""
+    plain = hyperparams("sac", "fetch-reach-goal")
+    on_sbx = RunSpec(task="fetch-reach-goal", algo="sac", reward="dense", seed=0, steps=10,
+                     engine="sbx", demo_ratio=0.5).hyperparams()
+    on_sb3 = RunSpec(task="fetch-reach-goal", algo="sac", reward="dense", seed=0, steps=10,
+                     demo_ratio=0.5).hyperparams()
+    assert on_sb3 == plain and "bc_weight" not in plain
+    assert on_sbx["bc_weight"] > 0 and on_sbx["policy_kwargs"]["layer_norm"] is True
+    assert {k: v for k, v in on_sbx.items() if k not in ("bc_weight", "policy_kwargs")} == {
+        k: v for k, v in plain.items() if k != "policy_kwargs"}

@@ -18,6 +18,8 @@ def test_presets_load():
     reduced = load_config("reduced")
     assert (len(reduced.tasks), len(reduced.algorithms), len(reduced.rewards)) == (4, 4, 4)
     assert reduced.seeds == (0, 1)
+    fetch = load_config("robot-fetch")
+    assert fetch.demo_ratio == (0.5, 0.0) and fetch.tasks == ("fetch-reach-goal",)
     robot = load_config("robot")
     assert robot.refine == ("off", "vice", "query") and robot.tasks == ("fetch-reach", "reacher")
 
@@ -149,8 +151,8 @@ def test_the_run_digest_covers_the_resolved_hyperparameters(tmp_path, monkeypatc
     digest = store.run_digest(spec, 5)
     real = algos.hyperparams
 
-    def edited(algo, task, overrides=None):
-        return {**real(algo, task, overrides), "learning_rate": 0.123}
+    def edited(algo, task, overrides=None, **kw):
+        return {**real(algo, task, overrides, **kw), "learning_rate": 0.123}
 
     monkeypatch.setattr(algos, "hyperparams", edited)
     assert store.run_digest(spec, 5) != digest

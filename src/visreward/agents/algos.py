@@ -74,17 +74,27 @@ def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
     return out
 
 
-def hyperparams(algo: str, task: str, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+def hyperparams(algo: str, task: str, overrides: dict[str, Any] | None = None, *,
+                demos: bool = False, engine: str = DEFAULT_ENGINE) -> dict[str, Any]:
     """The algorithm's defaults, updated by the task's entry, then by ``overrides``. A
-    task variant (``Task.hyperparams_task``) uses the entry of the task it varies."""
+    task variant (``Task.hyperparams_task``) uses the entry of the task it varies.
+
+    With ``demos`` (a run that learns from demonstrations, ``demo_ratio`` > 0) the entries
+    ``default+demos``, ``<task>+demos`` and ``<task>+demos@<engine>`` follow the task's, in
+    that order, where they exist: the recipe measured for such runs (an ``@engine`` entry
+    holds keys only that engine implements, e.g. SBX's critic ``layer_norm``)."""
     from visreward.tasks import TASKS
 
     ALGORITHMS.get(algo)
     text = resources.files("visreward").joinpath(f"configs/hyperparams/{algo}.yaml").read_text()
     table = yaml.safe_load(text) or {}
-    params = dict(table.get("default", {}))
-    entry = TASKS.get(task).hyperparams_task if task in TASKS else None
-    params.update(table.get(entry or task, {}) or {})
+    entry = (TASKS.get(task).hyperparams_task if task in TASKS else None) or task
+    names = ["default", entry]
+    if demos:
+        names += ["default+demos", f"{entry}+demos", f"{entry}+demos@{engine}"]
+    params: dict[str, Any] = {}
+    for name in names:
+        params.update(copy.deepcopy(table.get(name) or {}))
     params.update(overrides or {})
     return params
 

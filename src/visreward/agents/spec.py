@@ -131,6 +131,15 @@ class RunSpec:
             raise ConfigError("demos are for a refining run (refine vice or query) or one that "
                               "learns from demonstrations (demo_ratio > 0); neither is set")
 
+    def hyperparams(self) -> dict[str, Any]:
+        """The run's resolved hyperparameters: the packaged entries of its algorithm, task
+        (and, learning from demonstrations, the demonstration entries on its engine), then
+        its overrides (see :func:`visreward.agents.algos.hyperparams`)."""
+        from visreward.agents.algos import hyperparams
+
+        return hyperparams(self.algo, self.task, self.overrides, demos=bool(self.demo_ratio),
+                           engine=self.engine)
+
     @property
     def slug(self) -> str:
         reward = f"{self.reward}@{self.tag}" if self.tag else self.reward

@@ -31,7 +31,7 @@ import torch
 from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
-from visreward.agents.algos import build_model, check_hyperparams, hyperparams, model_class
+from visreward.agents.algos import build_model, check_hyperparams, model_class
 from visreward.agents.callbacks import (
     Checkpoint,
     CurveHook,
@@ -189,7 +189,7 @@ def train_run(
     """
     out = Path(out)
     get_task(spec.task, threshold=spec.threshold)
-    params = hyperparams(spec.algo, spec.task, spec.overrides)
+    params = spec.hyperparams()
     engine = get_engine(spec.engine)
     if torch_threads:
         engine.set_threads(torch_threads)  # before the engine's first import (XLA's flags)
@@ -276,7 +276,7 @@ def prepare_learner_demos(spec: RunSpec, classifier: FrameClassifier | None = No
         _warn(f"{tr.dropped_first} demonstration episode(s) in {path!r} were recorded before "
               f"the reset observation was stored: their first step is left out")
     reward = get_reward(spec.reward)
-    scale = float(hyperparams(spec.algo, spec.task, spec.overrides).get("reward_scale", 1))
+    scale = float(spec.hyperparams().get("reward_scale", 1))
     scorer = None
     if reward.visual:
         assert classifier is not None

@@ -17,7 +17,7 @@ import yaml
 
 from visreward.errors import ConfigError, UnknownNameError
 
-PRESETS = ("quick", "reduced", "paper", "robot")
+PRESETS = ("quick", "reduced", "paper", "robot", "robot-fetch")
 BACKENDS = ("local", "ray")
 
 

@@ -33,9 +33,8 @@ from visreward.io import fsync_path, read_json, write_json_atomic, write_text_at
 def _recorded_form(spec: Any) -> Any:
     """``spec``'s resolved hyperparameters as a run's ``config.json`` records them (through
     JSON), to compare with what a stored run recorded."""
-    from visreward.agents.algos import hyperparams
 
-    return json.loads(json.dumps(hyperparams(spec.algo, spec.task, spec.overrides), default=str))
+    return json.loads(json.dumps(spec.hyperparams(), default=str))
 
 
 @dataclass(frozen=True)
@@ -91,7 +90,6 @@ class Store:
         :meth:`accepts`)."""
         import hashlib
 
-        from visreward.agents.algos import hyperparams
         from visreward.tasks import get_task
 
         clf = self.digest_of(Path(spec.classifier)) if spec.classifier else ""
@@ -107,7 +105,7 @@ class Store:
         if rev:  # appended only for revised tasks: older hashes stay valid
             parts.append(rev)
         if resolved:
-            parts.append({"hyperparams": hyperparams(spec.algo, spec.task, spec.overrides)})
+            parts.append({"hyperparams": spec.hyperparams()})
         if spec.refine != "off":  # how the classifier is refined
             from visreward.refine import RefineSettings
 

@@ -53,3 +53,12 @@ fetch-reach:
   gradient_steps: 2
   policy_kwargs: {net_arch: [400, 300]}
   reward_scale: 10
+# Runs that learn from demonstrations (demo_ratio > 0; visreward.agents.demo_buffer) add
+# these entries on top of the task's (agents.algos.hyperparams). Chosen by the A/B runs of
+# docs/results/demos-in-learner.md (Fetch, oracle sparse reward, seed 0, 20k steps, half
+# of every batch from 10 expert + 10 slow-expert episodes): a LayerNorm critic and a
+# behaviour-cloning term of weight 5 on the demonstration rows (SBX only: SB3's SAC has
+# neither, so an SB3 run keeps the task's entry).
+fetch-reach+demos@sbx:
+  policy_kwargs: {net_arch: [400, 300], layer_norm: true}
+  bc_weight: 5
