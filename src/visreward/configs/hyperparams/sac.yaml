@@ -56,7 +56,7 @@ fetch-reach:
 # Runs that learn from demonstrations (demo_ratio > 0; visreward.agents.demo_buffer) add
 # these entries on top of the task's (agents.algos.hyperparams). Chosen by the A/B runs of
 # docs/results/demos-in-learner.md (Fetch, oracle sparse reward, seed 0, 20k steps, half
-# of every batch from 10 expert + 10 slow-expert episodes): a LayerNorm critic and a
+# of every batch from 40 expert + 10 slow-expert episodes): a LayerNorm critic and a
 # behaviour-cloning term of weight 5 on the demonstration rows (SBX only: SB3's SAC has
 # neither, so an SB3 run keeps the task's entry).
 fetch-reach+demos@sbx:

@@ -2,7 +2,7 @@
 # demonstrations are in the learner as well as in the classifier? SAC on SBX with the
 # tuned Fetch entry; each reward trained without demonstrations in the learner (demo_ratio
 # 0, the paper's setting) and with half of every batch drawn from the training
-# demonstrations' transitions (expert and slow-expert episodes), using the packaged
+# demonstrations' transitions (its 40 expert and 10 slow-expert episodes), using the packaged
 # `fetch-reach+demos@sbx` entry of configs/hyperparams/sac.yaml (LayerNorm critic and a
 # behaviour-cloning term on the demonstration rows, chosen by the A/B runs in
 # docs/results/demos-in-learner.md).
@@ -15,7 +15,7 @@
 # this view's P), and TD3 (its oracle stays under 80% on Fetch, configs/studies/robot.yaml).
 #
 # Seeds 1-3: the Fetch tuning used seed 0. Budget 10k steps (the acceptance's limit is
-# 20k): the A/B runs reached 80% on their curves by 5k. Cost, measured on the 2 cores with
+# 20k): the A/B run of this recipe reached 100% of its curve's 10 episodes at 2.5k. Cost, measured on the 2 cores with
 # 2 workers: see docs/results/robot/fetch/README.md.
 name: robot-fetch
 tasks: [fetch-reach-goal]
@@ -31,7 +31,7 @@ checkpoint_every: 5000
 classifiers: [tcnn]
 reward_classifiers: [tcnn]
 classifier_train: {epochs: 15}
-demos_train: 10
+demos_train: 40
 demos_test: 10
 demos_random: 10
 demos_wander: 10
