@@ -82,3 +82,11 @@ def test_held_out_grading_prints_each_score(inputs):
     for row in ("| P |", "| log-odds of P |", "| progress head |"):
         assert row in out, row
     assert "rho, random + wander failures" in out
+
+
+def test_demo_throughput_prints_the_pair_ratio(inputs):
+    """Both arms train on the same entry, the demonstration arm with the demos given."""
+    out = _bench("demo_throughput.py", "--task", "pendulum", "--engine", "sb3", "--steps", 150,
+                 "--repeat", 1, "--demos", inputs / "train.h5")
+    last = out.strip().splitlines()[-1]
+    assert "pendulum sac on sb3, 150 steps, 1 pairs" in last and "ratio " in last, out
