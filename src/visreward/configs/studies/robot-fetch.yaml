@@ -30,7 +30,7 @@ curve_episodes: 10
 checkpoint_every: 5000
 classifiers: [tcnn]
 reward_classifiers: [tcnn]
-classifier_train: {epochs: 15}
+classifier_train: {epochs: 3}
 demos_train: 40
 demos_test: 10
 demos_random: 10
