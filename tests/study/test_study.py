@@ -256,3 +256,15 @@ def test_a_refining_runs_digest_covers_the_refine_settings(tmp_path, monkeypatch
     monkeypatch.setattr(visreward.refine, "RefineSettings", OldDefaults)
     assert store.run_digest(vice, 5) != before[0]
     assert store.run_digest(dense, 5) == before[1]
+
+
+def test_a_bad_vec_env_or_demo_ratio_is_refused_when_the_config_is_loaded():
+    """Found in issue 26's review: ``vec_env`` was checked only when a run started, so a
+    study config with a bad one loaded and then failed in every run."""
+    ok = {"name": "x", "tasks": ["pendulum"], "algorithms": ["sac"], "rewards": ["dense"],
+          "seeds": [0], "steps": {"pendulum": 10}}
+    with pytest.raises(ConfigError, match="overrides\\['sac'\\]: vec_env must be one of"):
+        parse_config({**ok, "overrides": {"sac": {"vec_env": "threads"}}})
+    with pytest.raises(ConfigError, match="demo_ratio must be a number in \\[0, 1\\)"):
+        parse_config({**ok, "demo_ratio": [0, 1.5]})
+    assert parse_config({**ok, "demo_ratio": 0.5}).demo_ratio == (0.5,)

@@ -54,6 +54,8 @@ oracle returns, nor the evaluation's). ``bc_weight`` (> 0) and ``bc_qfilter``: a
 behaviour-cloning term on the demonstration rows of the actor's batch (SAC on SBX, with
 ``demo_ratio`` > 0; :mod:`visreward.agents.bc`)."""
 BC_KEYS = ("bc_weight", "bc_qfilter")
+VEC_ENVS = ("dummy", "subproc")
+"""``vec_env`` values: the envs step in the training process, or each in its own."""
 
 
 def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
@@ -117,6 +119,10 @@ def check_hyperparams(algo: str, params: dict[str, Any], engine: str = DEFAULT_E
         )
     if noise is not None and not ALGORITHMS.get(algo).off_policy:
         raise ConfigError(f"action_noise is for off-policy algorithms, not {algo}")
+    vec_kind = params.get("vec_env", "dummy")
+    if vec_kind not in VEC_ENVS:
+        raise ConfigError(f"vec_env must be one of {', '.join(map(repr, VEC_ENVS))}, "
+                          f"got {vec_kind!r}")
     for key, default in (("action_noise_std", 0.1), ("reward_scale", 1)):
         v = params.get(key, default)
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not v > 0:

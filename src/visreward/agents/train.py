@@ -194,9 +194,6 @@ def train_run(
     if torch_threads:
         engine.set_threads(torch_threads)  # before the engine's first import (XLA's flags)
     check_hyperparams(spec.algo, params, spec.engine)
-    vec_kind = params.get("vec_env", "dummy")
-    if vec_kind not in ("dummy", "subproc"):
-        raise ConfigError(f"vec_env must be 'dummy' or 'subproc', got {vec_kind!r}")
     if torch_threads:
         torch.set_num_threads(torch_threads)
     # fail early on a bad checkpoint, before the run folder is made; its engine is built
