@@ -268,3 +268,30 @@ def test_a_bad_vec_env_or_demo_ratio_is_refused_when_the_config_is_loaded():
     with pytest.raises(ConfigError, match="demo_ratio must be a number in \\[0, 1\\)"):
         parse_config({**ok, "demo_ratio": [0, 1.5]})
     assert parse_config({**ok, "demo_ratio": 0.5}).demo_ratio == (0.5,)
+
+
+def test_vice_runs_keep_their_digests_when_queries_changes(tmp_path):
+    """Found in issue 26's review: ``queries`` was hashed into vice runs, which ask for no
+    labels, so a study that changed it redid them. Only query runs carry it now, and a
+    RunSpec refuses a value it would ignore."""
+    from visreward.agents import RunSpec
+    from visreward.study.runner import run_specs
+    from visreward.study.store import Store
+
+    cfg = {"name": "x", "tasks": ["pendulum"], "algorithms": ["sac"],
+           "rewards": ["visual-dense"], "seeds": [0], "steps": {"pendulum": 10},
+           "classifiers": ["tcnn"], "refine": ["off", "vice", "query"]}
+    store = Store(tmp_path)
+
+    def digests(queries):
+        specs = run_specs(parse_config({**cfg, "queries": queries}), store)
+        return {s.refine: store.run_digest(s, 1, resolved=False) for s in specs}
+
+    a, b = digests(50), digests(60)
+    assert a["vice"] == b["vice"] and a["off"] == b["off"] and a["query"] != b["query"]
+    base = dict(task="pendulum", algo="sac", reward="visual-dense", seed=0, steps=10,
+                classifier="c.pt")
+    with pytest.raises(ConfigError, match="queries 50 is the label budget of refine 'query'"):
+        RunSpec(**base, refine="vice", queries=50)
+    with pytest.raises(ConfigError, match="refine_every 100 is for a refining run"):
+        RunSpec(**base, refine_every=100)

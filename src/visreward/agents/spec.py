@@ -117,6 +117,7 @@ class RunSpec:
             raise ConfigError(f"refine_every must be a positive integer, got {self.refine_every!r}")
         if not isinstance(self.queries, int) or isinstance(self.queries, bool) or self.queries < 0:
             raise ConfigError(f"queries must be an integer >= 0, got {self.queries!r}")
+        self._check_refine_fields()
         if self.refine_options and self.refine == "off":
             raise ConfigError(f"refine options {self.refine_options!r} are for a refining run "
                               f"(refine vice or query); refine is 'off'")
@@ -130,6 +131,17 @@ class RunSpec:
         if self.demos is not None and self.refine == "off" and not self.demo_ratio:
             raise ConfigError("demos are for a refining run (refine vice or query) or one that "
                               "learns from demonstrations (demo_ratio > 0); neither is set")
+
+    def _check_refine_fields(self) -> None:
+        """``refine_every`` only on a refining run and ``queries`` only on a ``query`` run:
+        a run that would ignore a value refuses it rather than record it."""
+        defaults = {f.name: f.default for f in fields(self)}
+        if self.refine == "off" and self.refine_every != defaults["refine_every"]:
+            raise ConfigError(f"refine_every {self.refine_every!r} is for a refining run "
+                              f"(refine vice or query); refine is 'off'")
+        if self.refine != "query" and self.queries != defaults["queries"]:
+            raise ConfigError(f"queries {self.queries!r} is the label budget of refine "
+                              f"'query'; refine is {self.refine!r}")
 
     def hyperparams(self) -> dict[str, Any]:
         """The run's resolved hyperparameters: the packaged entries of its algorithm, task

@@ -37,11 +37,13 @@ def _log(msg: str) -> None:
 
 
 def _refine_fields(cfg: StudyConfig, mode: str) -> dict[str, Any]:
-    """A run's refinement fields: the study's settings for a refining run; for the others
-    the defaults, so that a change of ``refine_every`` or ``queries`` leaves them done."""
+    """A run's refinement fields: the study's settings for a refining run (``queries`` for
+    a ``query`` run only); for the others the defaults, so that a change of
+    ``refine_every`` or ``queries`` leaves the runs that ignore it done."""
     if mode == "off":
         return {}
-    return {"refine": mode, "refine_every": cfg.refine_every, "queries": cfg.queries,
+    queries = {"queries": cfg.queries} if mode == "query" else {}  # vice asks for none
+    return {"refine": mode, "refine_every": cfg.refine_every, **queries,
             "refine_options": dict(cfg.refine_options)}
 
 
