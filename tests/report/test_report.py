@@ -252,3 +252,19 @@ def test_demonstrations_section_compares_each_reward_with_and_without(tmp_path):
     assert "85.0 ± 4.1" in arm and "3/3: 6000 steps, 10.0 min" in arm and "| 0.99 |" in arm
     table4 = text.split("## Table 4")[1].split("##")[0]
     assert "85.0" not in table4  # the paper's tables hold the ratio-0 runs only
+
+
+def test_a_results_csv_without_slugs_gets_the_run_specs_slugs(store):
+    """Found in issue 26's review: the report rebuilt a missing slug by hand and dropped
+    RunSpec.slug's ``+refine`` suffix, so a refining run's row took its fixed twin's name."""
+    from visreward.agents import RunSpec
+
+    df = gather_results(store)
+    vd = df[(df.reward == "visual-dense") & (df.task == "pendulum") & (df.algo == "sac")]
+    df = pd.concat([df, vd.assign(refine="vice", success_rate=0.05)])
+    df.drop(columns=["slug"]).to_csv(store / "results.csv", index=False)
+    text = write_report(store).read_text()
+    want = RunSpec(task="pendulum", algo="sac", reward="visual-dense", seed=0, steps=10,
+                   classifier="c.pt", tag="tcnn", refine="vice").slug
+    assert want == "pendulum/sac/visual-dense@tcnn+vice/seed0"
+    assert f"| {want} |" in text

@@ -27,6 +27,18 @@ TEST_EPISODE_SEED = 3_000_000
 """Base seed of ``visreward evaluate``'s test episodes (disjoint from training seeds)."""
 
 
+def run_slug(task: str, algo: str, reward: str, seed: int, *, tag: str = "",
+             refine: str = "off", demo_ratio: float = 0.0) -> str:
+    """A run's name and folder in a study: ``task/algo/reward[@tag][+refine][+demosR]/seedN``
+    (:attr:`RunSpec.slug`)."""
+    name = f"{reward}@{tag}" if tag else reward
+    if refine != "off":
+        name = f"{name}+{refine}"
+    if demo_ratio:
+        name = f"{name}+demos{demo_ratio:g}"
+    return f"{task}/{algo}/{name}/seed{seed}"
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """One training run: task x algorithm x reward x seed at a step budget.
@@ -154,12 +166,8 @@ class RunSpec:
 
     @property
     def slug(self) -> str:
-        reward = f"{self.reward}@{self.tag}" if self.tag else self.reward
-        if self.refine != "off":
-            reward = f"{reward}+{self.refine}"
-        if self.demo_ratio:
-            reward = f"{reward}+demos{self.demo_ratio:g}"
-        return f"{self.task}/{self.algo}/{reward}/seed{self.seed}"
+        return run_slug(self.task, self.algo, self.reward, self.seed, tag=self.tag,
+                        refine=self.refine, demo_ratio=self.demo_ratio)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

@@ -354,12 +354,6 @@ def write_report(root: str | Path) -> Path:
     if "reward_arch" not in df:
         df["reward_arch"] = ""
     df["reward_arch"] = df.reward_arch.fillna("").astype(str)
-    if "slug" not in df:  # a results.csv written before it had the column
-        df["slug"] = [
-            f"{r.task}/{r.algo}/{r.reward}{'@' + r.reward_arch if r.reward_arch else ''}"
-            f"/seed{r.seed}"
-            for r in df.itertuples(index=False)
-        ]
     if "refine" not in df:  # a results.csv written before refinement existed
         df["refine"] = "off"
     df["refine"] = df.refine.fillna("off").astype(str)
@@ -369,6 +363,12 @@ def write_report(root: str | Path) -> Path:
         if col not in df:
             df[col] = 0.0 if col == "demo_ratio" else float("nan")
     df["demo_ratio"] = df.demo_ratio.fillna(0.0).astype(float)
+    if "slug" not in df:  # a results.csv written before it had the column
+        from visreward.agents.spec import run_slug
+
+        df["slug"] = [run_slug(r.task, r.algo, r.reward, r.seed, tag=r.reward_arch,
+                               refine=r.refine, demo_ratio=r.demo_ratio)
+                      for r in df.itertuples(index=False)]
     df = study_order(df, meta.get("config", {}))
     primary = primary_arch(df, meta.get("config", {}))
     everything = df
