@@ -60,3 +60,24 @@ def test_table2(tmp_path: Path) -> None:
     assert lines[4].startswith("| **Average**")
     out = write_table2(results, tmp_path / "t2.md")
     assert out.read_text() == text
+
+
+def test_table2_metrics_match_values_computed_by_hand() -> None:
+    """Issue 26: pinned to a count done by hand, so a wrong metric fails here.
+
+    Scores (label): 0.9 (1), 0.8 (1), 0.3 (1), 0.6 (0), 0.2 (0), 0.1 (0), 0.55 (1), 0.7 (0).
+    At 0.5: TP 3 (0.9, 0.8, 0.55), FN 1 (0.3), FP 2 (0.6, 0.7), TN 2 (0.2, 0.1).
+    ROC AUC: of the 16 (positive, negative) pairs the positive scores higher in 4 + 4 + 2 + 2.
+    PR-AUC (average precision): ranked 0.9 P, 0.8 P, 0.7 N, 0.6 N, 0.55 P, 0.3 P, ...; each
+    positive adds a quarter of recall at its precision: 1, 1, 3/5, 4/6.
+    """
+    y = np.array([1, 1, 1, 0, 0, 0, 1, 0], dtype=bool)
+    p = np.array([0.9, 0.8, 0.3, 0.6, 0.2, 0.1, 0.55, 0.7])
+    m = classification_metrics(y, p)
+    assert m["accuracy"] == pytest.approx(5 / 8)
+    assert m["precision"] == pytest.approx(3 / 5)
+    assert m["recall"] == pytest.approx(3 / 4)
+    assert m["f1"] == pytest.approx(2 * (3 / 5) * (3 / 4) / (3 / 5 + 3 / 4))
+    assert m["roc_auc"] == pytest.approx(12 / 16)
+    assert m["pr_auc"] == pytest.approx((1 + 1 + 3 / 5 + 4 / 6) / 4)
+    assert m["brier"] == pytest.approx(1.6425 / 8)
