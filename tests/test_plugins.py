@@ -221,3 +221,34 @@ def test_example_study_on_ray(local_study, ray_cluster, tmp_path):
     for res in results:
         cfg = json.loads((res.parent / "config.json").read_text())
         assert plugin_names(cfg) == ["my_tasks"]
+
+
+# -- tuning a plugin task (issue 26's findings) ----------------------------------------------
+def test_a_plugin_task_tunes_and_validates(tmp_path):
+    """The trials and validation runs run in fresh worker processes, which now import the
+    driver's plugins first (they failed with BrokenProcessPool, and the tune exited 0)."""
+    out = tmp_path / "tune"
+    p = ["--plugin", PLUGIN]
+    text = ok(visreward(*p, "tune", "--task", TASK, "--algo", "sac", "--reward", "dense",
+                        "--trials", "1", "--steps", "300", "--eval-every", "150",
+                        "--out", str(out)))
+    assert "trial 0 complete" in text and "\"failed\": 0" in text
+    ok(visreward(*p, "tune", "--validate", str(out), "--seeds", "1", "--episodes", "1"))
+    summary = json.loads((out / "validation.json").read_text())
+    assert [(r["arm"], r["seed"]) for r in summary["runs"]] == [("packaged", 1), ("tuned", 1)]
+
+
+def test_a_tune_whose_every_trial_failed_exits_non_zero(tmp_path):
+    broken = tmp_path / "broken_task.py"
+    broken.write_text(
+        "from visreward.tasks import Task, register_task\n\n\n"
+        "def broken(env):\n    raise RuntimeError('this measure is broken on purpose')\n\n\n"
+        "register_task(Task(name='broken-car', env_id='MountainCarContinuous-v0',\n"
+        "                   measure=broken, threshold=0.05, camera=None, measure_name='x',\n"
+        "                   render_fit='resize'))\n")
+    r = visreward("--plugin", str(broken), "tune", "--task", "broken-car", "--algo", "sac",
+                  "--reward", "dense", "--trials", "1", "--steps", "200",
+                  "--out", str(tmp_path / "tune"))
+    assert r.returncode == 2, r.stdout[-2000:] + r.stderr[-2000:]
+    assert "every one of the 1 trials run failed" in r.stderr
+    assert "broken on purpose" in r.stderr

@@ -52,3 +52,8 @@ class PluginError(VisrewardError):
 
 class StoreError(VisrewardError):
     """A stored file (result, checkpoint, lock) is damaged, locked, or not what it claims."""
+
+
+class WorkFailed(VisrewardError):
+    """Every work unit of a command failed (e.g. all of a tune's trials): the command
+    exits non-zero; the message names the failures."""

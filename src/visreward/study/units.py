@@ -38,10 +38,9 @@ def execute_run(item: dict[str, Any]) -> dict[str, Any]:
     from visreward.agents.engines import pin_worker_threads
 
     pin_worker_threads(threads)  # XLA's before JAX's first import, for runs on sbx
-    from visreward.plugins import load_plugins
+    from visreward.plugins import load_for_item
 
-    load_plugins(item.get("plugins", ()), source="work item",
-                 search_path=item.get("plugin_path", ()))
+    load_for_item(item)
     from visreward.agents.evaluate import evaluate_run
     from visreward.agents.spec import RunSpec
     from visreward.agents.train import train_run

@@ -32,7 +32,7 @@ from typing import Any
 
 from visreward.agents.engines import DEFAULT_ENGINE
 from visreward.agents.spec import RunSpec
-from visreward.errors import ConfigError, SetupError
+from visreward.errors import ConfigError, SetupError, WorkFailed
 from visreward.io import ensure_dir
 from visreward.locks import FolderLock
 from visreward.provenance import provenance
@@ -226,6 +226,9 @@ def run_trial(item: dict[str, Any]) -> dict[str, Any]:
     from visreward.agents.engines import pin_worker_threads
 
     pin_worker_threads(threads)
+    from visreward.plugins import load_for_item
+
+    load_for_item(item)  # the driver's plugins: a plugin task's trial needs them
     from visreward.agents.train import train_run
 
     optuna = _optuna()
@@ -280,6 +283,7 @@ def tune(cfg: TuneConfig, out: str | Path, *, backend: str = "local", workers: i
     """Run (or resume) the tuning ``cfg`` in folder ``out``; write its outputs; return the
     summary. Trials of a killed tune that were running are recorded as failed and their
     parameters tried again first."""
+    from visreward.plugins import for_workers
     from visreward.study.backends import make_backend, threads_per_worker
     from visreward.tune.report import write_outputs
 
@@ -315,13 +319,15 @@ def tune(cfg: TuneConfig, out: str | Path, *, backend: str = "local", workers: i
         conf = {k: v for k, v in asdict(cfg).items() if k != "_space"}
         items = [{"config": conf, "folder": str(folder), "threads": threads,
                   "sampler_seed": cfg.seed * 100_003 + len(states) + i,
-                  "command": command} for i in range(todo)]
+                  "command": command, **for_workers()} for i in range(todo)]
         finished = [done]
+        errors: list[str] = []
 
         def on_event(kind: str, item: dict[str, Any], payload: Any) -> None:
             if kind == "done":
                 finished[0] += payload["state"] != "failed"
                 if payload["state"] == "failed":
+                    errors.append(f"trial {payload['number']}: {payload['error']}")
                     log(f"tune: trial {payload['number']} failed: {payload['error']}")
                 else:
                     log(f"tune: trial {payload['number']} {payload['state']}: success "
@@ -329,10 +335,15 @@ def tune(cfg: TuneConfig, out: str | Path, *, backend: str = "local", workers: i
                         f"{payload['final_measure']:.4g}, objective {payload['value']:.4f}, "
                         f"{payload['wall_s']:.0f} s ({finished[0]}/{cfg.trials})")
             elif kind == "failed":
+                errors.append(f"a worker: {type(payload).__name__}: {payload}")
                 log(f"tune: a trial's worker failed: {type(payload).__name__}: {payload}")
 
         be.run(run_trial, items, on_event)
-        return write_outputs(folder)
+        summary = write_outputs(folder)
+    if items and finished[0] == done:
+        raise WorkFailed(f"every one of the {len(items)} trials run failed: "
+                         f"{'; '.join(errors)}")
+    return summary
 
 
 def _recover_killed(study: Any, log: Any) -> None:

@@ -32,6 +32,9 @@ def _validate_one(item: dict[str, Any]) -> dict[str, Any]:
     from visreward.agents.engines import pin_worker_threads
 
     pin_worker_threads(threads)
+    from visreward.plugins import load_for_item
+
+    load_for_item(item)  # the driver's plugins: a plugin task's runs need them
     from visreward.agents.evaluate import evaluate_run
     from visreward.agents.train import train_run
 
@@ -54,6 +57,7 @@ def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
              command: list[str] | None = None, log: Any = print) -> dict[str, Any]:
     """Train the packaged and the tuned entry on ``seeds`` for ``steps`` (default: the
     tuning's), evaluate each on ``episodes`` test episodes, write the table."""
+    from visreward.plugins import for_workers
     from visreward.study.backends import make_backend, threads_per_worker
 
     folder = Path(folder)
@@ -86,7 +90,7 @@ def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
                            threshold=cfg.get("threshold"), engine=cfg["engine"])
             items.append({"spec": spec.to_dict(), "arm": arm, "episodes": episodes,
                           "run_dir": str(run_folder(folder, arm, seed)),
-                          "threads": threads, "command": command})
+                          "threads": threads, "command": command, **for_workers()})
     log(f"tune: validating {cfg['algo']} on {cfg['task']}: packaged vs tuned, seeds "
         f"{seeds}, {steps} steps, {episodes} test episodes each ({len(items)} runs)")
     results: list[dict[str, Any]] = []
