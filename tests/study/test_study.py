@@ -295,3 +295,18 @@ def test_vice_runs_keep_their_digests_when_queries_changes(tmp_path):
         RunSpec(**base, refine="vice", queries=50)
     with pytest.raises(ConfigError, match="refine_every 100 is for a refining run"):
         RunSpec(**base, refine_every=100)
+
+
+def test_demo_ratio_is_an_axis_of_the_off_policy_runs_of_the_demo_rewards(tmp_path):
+    from visreward.study.runner import run_specs
+    from visreward.study.store import Store
+
+    cfg = parse_config({"name": "x", "tasks": ["pendulum"], "algorithms": ["sac", "ppo"],
+                        "rewards": ["dense", "sparse"], "seeds": [0], "steps": {"pendulum": 10},
+                        "demo_ratio": [0.5, 0], "demo_rewards": ["sparse"]})
+    slugs = [s.slug for s in run_specs(cfg, Store(tmp_path))]
+    assert slugs == ["pendulum/sac/dense/seed0", "pendulum/sac/sparse+demos0.5/seed0",
+                     "pendulum/sac/sparse/seed0", "pendulum/ppo/dense/seed0",
+                     "pendulum/ppo/sparse/seed0"]
+    with pytest.raises(ConfigError, match="demo_rewards: 'visual-dense' is not one of rewards"):
+        parse_config({**cfg.to_dict(), "demo_rewards": ["visual-dense"]})

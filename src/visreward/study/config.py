@@ -68,6 +68,8 @@ class StudyConfig:
             and with demonstrations in the learner (on-policy runs only at 0).
         demo_kinds: the episode kinds those transitions come from (default: expert and
             slow-expert).
+        demo_rewards: the rewards whose runs take the ``demo_ratio`` axis (default: all);
+            the others train at ratio 0 only (e.g. the dense oracle as a reference).
     """
 
     name: str
@@ -102,6 +104,7 @@ class StudyConfig:
     refine_options: dict[str, Any] = field(default_factory=dict)
     demo_ratio: tuple[float, ...] = (0.0,)
     demo_kinds: tuple[str, ...] | None = None
+    demo_rewards: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         """Validate every field; one :class:`ConfigError` names every bad value."""
@@ -258,6 +261,10 @@ def _check(c: StudyConfig) -> list[str]:
     except ConfigError as exc:
         errors.append(str(exc))
     errors += _check_demo_axis(c.demo_ratio, c.demo_kinds)
+    if c.demo_rewards is not None:
+        errors += _names("demo_rewards", c.demo_rewards, REWARDS)
+        errors += [f"demo_rewards: {r!r} is not one of rewards {list(c.rewards)}"
+                   for r in c.demo_rewards if r in REWARDS and r not in c.rewards]
     res = c.resources
     if not isinstance(res, dict) or set(res) - {"num_cpus", "num_gpus"}:
         errors.append(f"resources takes num_cpus and num_gpus, got {res!r}")
@@ -305,7 +312,7 @@ def parse_config(d: Any, source: str = "<dict>") -> StudyConfig:
             errors.append(f"missing key {key!r}")
     kwargs = {k: v for k, v in d.items() if k in known}
     for key in ("tasks", "algorithms", "rewards", "seeds", "classifiers", "reward_classifiers",
-                "plugins", "refine", "demo_ratio", "demo_kinds"):
+                "plugins", "refine", "demo_ratio", "demo_kinds", "demo_rewards"):
         if isinstance(kwargs.get(key), list):
             kwargs[key] = tuple(kwargs[key])
     if isinstance(kwargs.get("demo_ratio"), (int, float)):

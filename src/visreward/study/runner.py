@@ -61,8 +61,10 @@ def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
     specs = []
     for task in cfg.tasks:
         for algo in cfg.algorithms:
-            ratios = cfg.demo_ratio if ALGORITHMS.get(algo).off_policy else (0.0,)
+            off_policy = ALGORITHMS.get(algo).off_policy
             for reward in cfg.rewards:
+                takes = cfg.demo_rewards is None or reward in cfg.demo_rewards
+                ratios = cfg.demo_ratio if off_policy and takes else (0.0,)
                 spec_r = get_reward(reward)
                 visual = spec_r.visual
                 modes = cfg.refine if visual else ("off",)

@@ -9,8 +9,8 @@
 #
 # View: fetch-reach-goal (side and front views following the goal): its success head was
 # never exploited in session 13's runs (agreement 0.997 to 1.000), while the paper's side
-# view was. Rewards: dense is the oracle's reference; visual-sparse is the classifier's
-# binary reward (P >= 0.5). Cut for time, named here so nobody looks for them: the
+# view was. Rewards: dense is the oracle's reference (at demo ratio 0 only,
+# `demo_rewards`); visual-sparse is the classifier's binary reward (P >= 0.5). Cut for time, named here so nobody looks for them: the
 # oracle's sparse reward and visual-dense (2P - 1 is as sharp as visual-sparse through
 # this view's P), and TD3 (its oracle stays under 80% on Fetch, configs/studies/robot.yaml).
 #
@@ -22,6 +22,7 @@ tasks: [fetch-reach-goal]
 algorithms: [sac]
 rewards: [visual-sparse, dense]
 demo_ratio: [0.5, 0]
+demo_rewards: [visual-sparse]
 seeds: [1, 2, 3]
 steps: {fetch-reach-goal: 10000}
 eval_episodes: 100
