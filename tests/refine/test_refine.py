@@ -219,7 +219,10 @@ def test_bad_refinement_input_is_refused_before_any_work(tmp_path, demo_clf):
     with pytest.raises(ConfigError, match="updates >= 1"):
         spec(clf, "vice", refine_options={"updates": 0})
     with pytest.raises(ConfigError, match="are for a refining run"):
-        spec(clf, "off", refine_options={"updates": 3})
+        RunSpec(task="pendulum", algo="td3", reward="visual-dense", seed=0, steps=10,
+                classifier=clf, refine_options={"updates": 3})
+    with pytest.raises(ConfigError, match="refine_every 200 is for a refining run"):
+        spec(clf, "off")
     out = tmp_path / "run"
     rc = main(["train", "--task", "pendulum", "--algo", "td3", "--reward", "visual-dense",
                "--classifier", clf, "--refine", "vice", "--demos", str(tmp_path / "none.h5"),
