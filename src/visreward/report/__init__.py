@@ -234,7 +234,7 @@ def _demos_section(df: pd.DataFrame) -> list[str]:
     ]
     keys = ("task", "algo", "reward", "reward_arch", "seed")
     for reward, g in df.groupby("reward", sort=False):
-        for ratio in ratios[1:]:
+        for ratio in sorted(set(g.demo_ratio) - {0.0}):  # rewards trained with demos
             x, y = paired(g, "demo_ratio", ratio, 0.0, "success_rate", keys)
             t = wilcoxon(x, y)
             try:
