@@ -1,3 +1,6 @@
+# Superseded for the demonstration work by `robot-fetch` (issue 25: visual-sparse with
+# demonstrations in the learner, 83% on Fetch at 10k; docs/results/robot/fetch/); this
+# preset is the refinement study of issue 15, kept as it was.
 # Refinement on the robot tasks (visreward.refine, issue 15): does a classifier that keeps
 # learning from the agent's frames stop the exploitation that makes fixed visual rewards
 # fail on Reacher and Fetch? Each visual-dense run is trained three times: with the paper's
