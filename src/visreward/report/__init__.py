@@ -188,15 +188,22 @@ def _skill(r: pd.DataFrame) -> str:
             f"{hit.skill_wall_s.median() / 60:.1f} min")
 
 
-def _demos_section(df: pd.DataFrame) -> list[str]:
+def _demos_section(root: Path, df: pd.DataFrame) -> list[str]:
     """Demonstrations in the learner (visreward.agents.demo_buffer): each reward trained
     without (ratio 0, the paper's) and with demonstration transitions in every batch."""
     ratios = sorted(set(df.demo_ratio))
     if len(ratios) < 2:
         return []
+    arms = df.assign(algo=[f"{a}+demos{r:g}" if r else a
+                           for a, r in zip(df.algo, df.demo_ratio, strict=True)])
+    curves = plot_curves(root, root / "curves-demos.png", arms)
     lines = [
         "## Demonstrations in the learner: each batch's share of demonstration transitions",
         "",
+        *(["![learning curves with and without demonstrations](curves-demos.png)", "",
+           "Oracle success on the learning curve, mean over seeds (band: lowest to highest "
+           "seed), one line per algorithm and demonstration ratio.", ""]
+          if curves is not None else []),
         "Per task, algorithm and reward: oracle success on the test episodes (%, mean ± std "
         "over seeds); time to skill, the runs whose learning curve reached 80% success and "
         "the median step and training wall time (minutes, curve evaluations included) of "
@@ -422,6 +429,6 @@ def write_report(root: str | Path) -> Path:
         paper_demos = everything[everything.demo_ratio == 0]
         lines += _downstream_section(paper_demos[paper_demos.refine == "off"], primary)
         lines += _refine_section(paper_demos)
-        lines += _demos_section(everything[everything.refine == "off"])
+        lines += _demos_section(root, everything[everything.refine == "off"])
     write_text_atomic(root / "report.md", "\n".join(lines))
     return root / "report.md"
