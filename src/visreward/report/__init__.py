@@ -18,7 +18,6 @@ from visreward.report.curves import plot_curves
 from visreward.report.stats import (
     improvement,
     paired,
-    refine_improvement,
     reward_tests,
     rliable_estimates,
     wilcoxon,
@@ -162,21 +161,30 @@ def _refine_section(df: pd.DataFrame) -> list[str]:
         "| mode vs off | n | mean mode | mean off | p | P(mode > off) | 95% CI | note |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    keys = ("task", "algo", "reward", "reward_arch", "seed")
     for m in modes:
-        if m == "off":
-            continue
-        x, y = paired(vis, "refine", m, "off", "success_rate", keys)
-        t = wilcoxon(x, y)
-        try:
-            poi = refine_improvement(vis, m)
-        except Exception:  # rliable needs a full matrix
-            poi = None
-        pp, ci = ("–", "–") if poi is None else (
-            f"{poi['point']:.3f}", f"[{poi['ci_low']:.3f}, {poi['ci_high']:.3f}]")
-        lines.append(f"| {m} | {t['n']} | {_p(t['mean_a'])} | {_p(t['mean_b'])} | "
-                     f"{_p(t['p'])} | {pp} | {ci} | {t['warning']} |")
+        if m != "off":
+            lines.append(f"| {m} | {_paired_cells(vis, 'refine', m, 'off')} |")
     return [*lines, ""]
+
+
+PAIR_KEYS = ("task", "algo", "reward", "reward_arch", "seed")
+"""What pairs two runs of a comparison: everything but the compared column."""
+
+
+def _paired_cells(df: pd.DataFrame, column: str, a: Any, b: Any) -> str:
+    """Table cells comparing the runs with ``column == a`` against those with ``b``, paired
+    on :data:`PAIR_KEYS`: n, both means, the Wilcoxon p, rliable's probability that ``a``
+    improves on ``b`` with its 95% CI, and the small-n note."""
+    x, y = paired(df, column, a, b, "success_rate", PAIR_KEYS)
+    t = wilcoxon(x, y)
+    try:
+        poi = improvement(df, column, a, b, [k for k in PAIR_KEYS if k != "task"])
+    except Exception:  # rliable needs a full matrix
+        poi = None
+    pp, ci = ("–", "–") if poi is None else (
+        f"{poi['point']:.3f}", f"[{poi['ci_low']:.3f}, {poi['ci_high']:.3f}]")
+    return (f"{t['n']} | {_p(t['mean_a'])} | {_p(t['mean_b'])} | {_p(t['p'])} | {pp} | "
+            f"{ci} | {t['warning']}")
 
 
 def _skill(r: pd.DataFrame) -> str:
@@ -239,20 +247,10 @@ def _demos_section(root: Path, df: pd.DataFrame) -> list[str]:
         "95% CI | note |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    keys = ("task", "algo", "reward", "reward_arch", "seed")
     for reward, g in df.groupby("reward", sort=False):
         for ratio in sorted(set(g.demo_ratio) - {0.0}):  # rewards trained with demos
-            x, y = paired(g, "demo_ratio", ratio, 0.0, "success_rate", keys)
-            t = wilcoxon(x, y)
-            try:
-                poi = improvement(g, "demo_ratio", ratio, 0.0,
-                                  ["algo", "reward", "reward_arch", "seed"])
-            except Exception:  # rliable needs a full matrix
-                poi = None
-            pp, ci = ("–", "–") if poi is None else (
-                f"{poi['point']:.3f}", f"[{poi['ci_low']:.3f}, {poi['ci_high']:.3f}]")
-            lines.append(f"| {reward} | {ratio:g} | {t['n']} | {_p(t['mean_a'])} | "
-                         f"{_p(t['mean_b'])} | {_p(t['p'])} | {pp} | {ci} | {t['warning']} |")
+            lines.append(f"| {reward} | {ratio:g} | "
+                         f"{_paired_cells(g, 'demo_ratio', ratio, 0.0)} |")
     return [*lines, ""]
 
 

@@ -113,15 +113,6 @@ def rliable_estimates(df: pd.DataFrame, reps: int = 2000, seed: int = 0) -> dict
     return out
 
 
-def refine_improvement(df: pd.DataFrame, mode: str, reps: int = 1000, seed: int = 0
-                       ) -> dict[str, Any] | None:
-    """rliable's probability that refinement ``mode`` improves on ``off`` (95% CI), over
-    runs paired on (task, algorithm, reward, classifier, seed); one task column per task.
-    ``None`` without a full pair on every task."""
-    return improvement(df, "refine", mode, "off", ["algo", "reward", "reward_arch", "seed"],
-                       reps, seed)
-
-
 def improvement(df: pd.DataFrame, column: str, a_value: Any, b_value: Any, keys: list[str],
                 reps: int = 1000, seed: int = 0) -> dict[str, Any] | None:
     """rliable's probability that the runs with ``column == a_value`` improve on those with
