@@ -105,15 +105,12 @@ def demo_transitions(ds: Any, kinds: Sequence[str] = DEFAULT_DEMO_KINDS) -> Demo
     )
 
 
-def check_demo_ratio(ratio: Any, algo: str, off_policy: bool) -> None:
-    """A ratio in [0, 1), and > 0 only for an off-policy algorithm."""
+def check_demo_ratio(ratio: Any) -> None:
+    """A ratio in [0, 1)."""
     if (not isinstance(ratio, (int, float)) or isinstance(ratio, bool)
             or not 0 <= ratio < 1):
         raise ConfigError(f"demo_ratio must be a number in [0, 1) (the share of each batch "
                           f"drawn from the demonstrations), got {ratio!r}")
-    if ratio > 0 and not off_policy:
-        raise ConfigError(f"demo_ratio is for off-policy algorithms (ddpg, td3, sac), not "
-                          f"{algo}: {algo} has no replay buffer to mix demonstrations into")
 
 
 def check_demo_kinds(kinds: Any) -> None:
@@ -133,11 +130,10 @@ def oracle_demo_rewards(tr: DemoTransitions, reward: RewardSpec, task: Any) -> n
     if tr.measures is None:
         raise ConfigError(f"oracle reward {reward.name!r} needs the demonstrations' oracle "
                           f"measures, which recorded episodes do not have")
-    fn = {"oracle_dense": task.dense_reward, "oracle_sparse": task.sparse_reward}.get(
-        reward.info_key)
-    if fn is None:
-        raise ConfigError(f"reward {reward.name!r} has no rule for demonstrations")
-    return np.asarray([fn(float(m)) for m in tr.measures], np.float32)
+    from visreward.rewards.wrappers import oracle_info
+
+    return np.asarray([oracle_info(task, m)[reward.info_key] for m in tr.measures],
+                      np.float32)
 
 
 class DemoScorer:
@@ -148,21 +144,18 @@ class DemoScorer:
     the replay buffer does."""
 
     def __init__(self, frames: np.ndarray, reward: RewardSpec, classifier: FrameClassifier,
-                 scale: float = 1.0, batch: int = 256) -> None:
+                 scale: float = 1.0) -> None:
         self.reward, self.clf, self.scale = reward, classifier, float(scale)
         embed = getattr(classifier, "embed", None)
         self.emb = None if embed is None else embed(frames)
         self.frames = frames if self.emb is None else None
-        self.batch = batch
 
     def rewards(self) -> np.ndarray:
         if self.emb is not None:
             heads = self.clf.outputs_from_embedding(self.emb)  # type: ignore[attr-defined]
-        else:
+        else:  # the classifier runs its forwards in chunks of its own
             assert self.frames is not None
-            parts = [head_outputs(self.clf, self.frames[i:i + self.batch])
-                     for i in range(0, len(self.frames), self.batch)]
-            heads = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+            heads = head_outputs(self.clf, self.frames)
         r = self.reward.reward_of(heads, self.clf.threshold) * self.scale
         return np.asarray(r, np.float32)
 

@@ -134,15 +134,25 @@ class RunSpec:
             raise ConfigError(f"refine options {self.refine_options!r} are for a refining run "
                               f"(refine vice or query); refine is 'off'")
         RefineSettings.from_options(self.refine_options)
-        check_demo_ratio(self.demo_ratio, self.algo, ALGORITHMS.get(self.algo).off_policy)
+        check_demo_ratio(self.demo_ratio)
+        if self.demo_ratio and not ALGORITHMS.get(self.algo).off_policy:
+            raise ConfigError(f"demo_ratio is for off-policy algorithms (ddpg, td3, sac), not "
+                              f"{self.algo}: it has no replay buffer to mix demonstrations "
+                              f"into")
         if self.demo_kinds is not None:
             check_demo_kinds(self.demo_kinds)
             if not self.demo_ratio:
                 raise ConfigError(f"demo_kinds {self.demo_kinds!r} are for a run that learns "
                                   f"from demonstrations (demo_ratio > 0); demo_ratio is 0")
-        if self.demos is not None and self.refine == "off" and not self.demo_ratio:
+        if self.demos is not None and not self.reads_demos:
             raise ConfigError("demos are for a refining run (refine vice or query) or one that "
                               "learns from demonstrations (demo_ratio > 0); neither is set")
+
+    @property
+    def reads_demos(self) -> bool:
+        """Whether the run reads demonstrations: a refining run (its positives) or one that
+        learns from them (``demo_ratio`` > 0)."""
+        return self.refine != "off" or bool(self.demo_ratio)
 
     def _check_refine_fields(self) -> None:
         """``refine_every`` only on a refining run and ``queries`` only on a ``query`` run:

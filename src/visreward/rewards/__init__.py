@@ -12,7 +12,7 @@ from visreward.rewards.base import (
     reward_order,
     reward_specs,
 )
-from visreward.rewards.wrappers import TaskEnv, VecVisualReward, VisualReward
+from visreward.rewards.wrappers import TaskEnv, VecVisualReward, VisualReward, oracle_info
 
 __all__ = [
     "HEAD_INFO_KEYS",
@@ -26,6 +26,7 @@ __all__ = [
     "VisualReward",
     "get_reward",
     "head_outputs",
+    "oracle_info",
     "reward_order",
     "reward_specs",
 ]

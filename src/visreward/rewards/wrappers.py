@@ -38,6 +38,15 @@ from visreward.tasks.rendering import render_rgb
 FRAME_KEY = "frame"
 
 
+def oracle_info(task: Task, measure: float) -> dict[str, Any]:
+    """The oracle's fields of a state with oracle ``measure``: its measure, dense and
+    sparse rewards and success (what :class:`TaskEnv` puts into each step's ``info``; an
+    oracle reward's ``info_key`` names one of them)."""
+    m = float(measure)
+    return {"oracle_measure": m, "oracle_dense": task.dense_reward(m),
+            "oracle_sparse": task.sparse_reward(m), "oracle_success": task.success(m)}
+
+
 class TaskEnv(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
     """Oracle information in ``info`` and the frame after the step (for visual rewards).
 
@@ -55,14 +64,7 @@ class TaskEnv(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         obs, _, terminated, truncated, info = self.env.step(action)
-        m = float(self.task.measure(self.env))
-        info = dict(info)
-        info.update(
-            oracle_measure=m,
-            oracle_dense=self.task.dense_reward(m),
-            oracle_sparse=self.task.sparse_reward(m),
-            oracle_success=self.task.success(m),
-        )
+        info = {**info, **oracle_info(self.task, self.task.measure(self.env))}
         if self.spec_reward.visual:
             info[FRAME_KEY] = render_rgb(self.env)
             reward = 0.0

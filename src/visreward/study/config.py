@@ -279,7 +279,7 @@ def _check_demo_axis(ratios: Any, kinds: Any) -> list[str]:
     errors = []
     for r in ratios:
         try:
-            check_demo_ratio(r, "", True)
+            check_demo_ratio(r)
         except ConfigError as exc:
             errors.append(str(exc))
     if len(set(ratios)) != len(ratios):

@@ -377,8 +377,7 @@ def _run_locked(cfg: StudyConfig, store: Store, be: Any, backend: str, workers: 
             "digest": digests[s.slug],
             # a refining run's positives and a demo run's transitions: the study's training
             # demos (not in its hash, so that moving the study folder leaves its runs done)
-            "demos": (str(store.demos(s.task, "train")) if s.refine != "off" or s.demo_ratio
-                      else None),
+            "demos": str(store.demos(s.task, "train")) if s.reads_demos else None,
             **for_workers(),  # the worker imports the driver's plugins first
         }
         for s in todo
