@@ -17,7 +17,7 @@ import yaml
 
 from visreward.errors import ConfigError, UnknownNameError
 
-PRESETS = ("quick", "reduced", "paper", "robot", "robot-fetch")
+PRESETS = ("quick", "reduced", "paper", "robot", "robot-fetch", "robot-reacher")
 BACKENDS = ("local", "ray")
 
 
@@ -31,7 +31,8 @@ class StudyConfig:
         seeds: agent seeds.
         steps: environment steps per task (``{task: steps}``).
         eval_episodes: test episodes per trained agent (paper: 1000).
-        curve_every, curve_episodes: learning-curve interval and its oracle episodes.
+        curve_every: environment steps between learning-curve points.
+        curve_episodes: oracle episodes per learning-curve point.
         checkpoint_every: steps between agent checkpoints.
         classifiers: architectures trained and scored on every task (Table 2).
         reward_classifiers: the architectures whose probability is the visual reward: every
@@ -48,7 +49,8 @@ class StudyConfig:
             training demonstrations as (oracle-labelled) negatives; 0 in the paper.
         classifier_train: options passed to ``train_classifier`` (epochs, ...).
         overrides: hyperparameter overrides per algorithm (``{algo: {key: value}}``).
-        backend: "local" or "ray"; workers: parallel runs (local).
+        backend: "local" or "ray".
+        workers: parallel runs (local).
         resources: per run, ``num_cpus`` and ``num_gpus`` (Ray).
         max_retries: Ray retries of a run whose worker or node died.
         engine: the library that trains every run, ``sb3`` (PyTorch) or ``sbx`` (JAX).

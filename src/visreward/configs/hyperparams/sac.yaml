@@ -62,3 +62,10 @@ fetch-reach:
 fetch-reach+demos@sbx:
   policy_kwargs: {net_arch: [400, 300], layer_norm: true}
   bc_weight: 5
+# Reacher's: the same LayerNorm critic and BC weight on the tuned Reacher entry. Chosen by
+# the Reacher A/B runs of docs/results/demos-in-learner.md (oracle sparse reward, seed 0,
+# half of every batch from 40 expert + 40 noisy-expert episodes: 100% of the curve's 10
+# episodes at 5k steps, where Fetch's 40 expert + 10 slow-expert mix stayed at 0%).
+reacher+demos@sbx:
+  policy_kwargs: {net_arch: [256, 256], layer_norm: true}
+  bc_weight: 5
