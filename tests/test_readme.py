@@ -1,10 +1,14 @@
-"""The README cannot drift from the code: every ``visreward`` command in its ```bash blocks
-runs here, in order, through the installed entry point, at tiny budgets.
+"""The README and the user docs cannot drift from the code: every ``visreward`` command in
+the ```bash blocks of README.md, then docs/guide.md, then docs/own_robot.md runs here, in
+that order, through the installed entry point, at tiny budgets. (```console, ```sh and
+indented blocks are not run: the results pages' records of full-budget runs use them.)
 
-The commands share one working folder, so a later command finds what an earlier one wrote
-(demos -> classifier -> agent -> evaluation, and the ``quick`` study's classifier that the
-agent examples read). Only budgets are rewritten (steps, episodes, epochs, evaluation and
-checkpoint intervals, network and batch sizes); every other word runs as the README has it.
+The commands share one working folder and make one list, so a later command finds what an
+earlier one wrote, on the same page or an earlier one (demos -> classifier -> agent ->
+evaluation, the ``quick`` study's classifier that the agent examples read, the README's
+tuning that the guide's ``tune --show`` reads). Only budgets are rewritten (steps, episodes,
+epochs, evaluation and checkpoint intervals, network and batch sizes); every other word runs
+as the page has it.
 """
 
 from __future__ import annotations
@@ -21,8 +25,13 @@ from typing import Any
 
 import pytest
 
-README = Path(__file__).resolve().parents[1] / "README.md"
-MIN_COMMANDS = 25  # the README held 25 visreward commands when this count was last raised
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+PAGES = (README, ROOT / "docs" / "guide.md", ROOT / "docs" / "own_robot.md")  # run in order
+# The pages held 13 + 26 + 8 = 47 visreward commands when these counts were last raised; a
+# page that loses its commands (or a block that stops being ```bash) fails the first test.
+MIN_COMMANDS = 45
+MIN_PER_PAGE = {"README.md": 12, "guide.md": 24, "own_robot.md": 7}
 TIMEOUT_S = 600
 TAIL = 4000
 
@@ -183,7 +192,8 @@ def _tiny(args: list[str], cwd: Path) -> list[str]:
 
 
 # -- running them ---------------------------------------------------------------------------
-COMMANDS = readme_commands(README.read_text())
+PAGE_COMMANDS = {page.name: readme_commands(page.read_text()) for page in PAGES}
+COMMANDS = [c for page in PAGES for c in PAGE_COMMANDS[page.name]]
 FAILED: list[str] = []
 
 
@@ -215,15 +225,20 @@ def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
                         square_frames(12, width=200, height=150, first_success=first))
     labels = {"format": "visreward-labels", "version": 1,
               "episodes": {n: {"first_success": k} for n, k in firsts.items()}}
-    for name in ("test-labels.json", "my-grasp-raw-labels.json"):
+    for name in ("labels.json", "test-labels.json", "my-grasp-raw-labels.json"):
         (root / name).write_text(json.dumps(labels))
     return root
 
 
 def test_readme_commands_found() -> None:
     assert len(COMMANDS) >= MIN_COMMANDS, (
-        f"found {len(COMMANDS)} visreward commands in {README}'s bash blocks, expected at "
-        f"least {MIN_COMMANDS}: {COMMANDS}")
+        f"found {len(COMMANDS)} visreward commands in the bash blocks of "
+        f"{[str(p) for p in PAGES]}, expected at least {MIN_COMMANDS}: {COMMANDS}")
+    for name, least in MIN_PER_PAGE.items():
+        found = len(PAGE_COMMANDS[name])
+        assert found >= least, (
+            f"found {found} visreward commands in {name}'s bash blocks, expected at least "
+            f"{least}: {PAGE_COMMANDS[name]}")
     runs = [c[:2] for c in COMMANDS]
     for stage in (["study", "run"], ["demos", "collect"], ["classifier", "train"]):
         assert stage in runs, f"no `visreward {' '.join(stage)}` among {runs}"
