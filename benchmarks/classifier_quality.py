@@ -22,8 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from visreward.classifiers import SuccessClassifier, table2_markdown
+from visreward.classifiers import SuccessClassifier
 from visreward.demos.dataset import load_dataset
+from visreward.io import read_json
+from visreward.report.table2 import table2_markdown
 from visreward.study.config import parse_config
 from visreward.study.runner import stage_classifiers, stage_demos
 from visreward.study.store import Store
@@ -59,7 +61,7 @@ def main() -> None:
         return store.classifier(task, arch)
 
     if args.no_train:
-        table = {t: {a: json.loads(ckpt(t, a).with_suffix(".json").read_text()) for a in archs}
+        table = {t: {a: read_json(ckpt(t, a).with_suffix(".json")) for a in archs}
                  for t in tasks}
     else:
         stage_demos(cfg, store)
@@ -88,7 +90,7 @@ def main() -> None:
             print(f"| {task} | {arch} | {wrong.sum()} | {(wrong & near).sum()} | {near.sum()} |")
     if not args.no_train:  # merged with the tasks of earlier runs
         path = store.root / "table2.json"
-        merged = json.loads(path.read_text()) if path.exists() else {}
+        merged = read_json(path) if path.exists() else {}
         merged.update(table)
         path.write_text(json.dumps(merged, indent=2, default=str))
 

@@ -34,7 +34,7 @@ from reward_grading import approach_frames, rollout_frames
 from visreward.agents.spec import load_model
 from visreward.classifiers import SuccessClassifier
 from visreward.demos.dataset import load_dataset
-from visreward.refine.classifier import RefinableClassifier
+from visreward.refine.classifier import OnlineClassifier
 from visreward.refine.modes import RefineSettings
 from visreward.rewards import get_reward
 from visreward.tasks import get_task
@@ -74,7 +74,7 @@ def main() -> None:
     task = get_task(args.task)
     thr = task.threshold
     base = SuccessClassifier.load(args.classifier, engine="torch")
-    emb_clf = RefinableClassifier(base)
+    emb_clf = OnlineClassifier(base)
     train = load_dataset(args.train_demos).frame_set()
     test = load_dataset(args.test_demos).frame_set()
     pol_x, pol_d = policy_frames(args.task, args.policy, args.algo, args.engine, args.episodes)
@@ -94,7 +94,7 @@ def main() -> None:
     print("|" + "---|" * (5 + len(rewards)))
     rows = [("as trained (no refinement)", None)] + [(k, v) for k, v in VARIANTS.items()]
     for name, kw in rows:
-        clf = RefinableClassifier(base, RefineSettings(**kw) if kw is not None else None)
+        clf = OnlineClassifier(base, RefineSettings(**kw) if kw is not None else None)
         if kw is not None:
             rng = np.random.default_rng(0)
             for _ in range(args.rounds):

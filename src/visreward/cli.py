@@ -235,13 +235,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 # -- classifiers ------------------------------------------------------------------------
 def _cmd_classifier_train(args: argparse.Namespace) -> int:
     from visreward.agents.algos import parse_overrides
-    from visreward.classifiers import (
-        SuccessClassifier,
-        evaluate_classifier,
-        train_classifier,
-        write_table2,
-    )
+    from visreward.classifiers.train import train_and_score
     from visreward.demos.dataset import load_dataset
+    from visreward.report.table2 import write_table2
     from visreward.tasks import get_task
 
     train, test = load_dataset(args.train), load_dataset(args.test)
@@ -253,15 +249,9 @@ def _cmd_classifier_train(args: argparse.Namespace) -> int:
             raise VisrewardError(
                 f"{name} demonstrations are of task {ds.task_name!r}, not {task_name!r}"
             )
-    clf, _hist = train_classifier(train, args.arch, **parse_overrides(args.set))
-    clf.metadata["train_data"] = str(Path(args.train).resolve())  # for --refine
-    clf.save(out)
-    clf = SuccessClassifier.load(out)
-    metrics = evaluate_classifier(clf, test)
-    from visreward.io import write_json_atomic
-
-    write_json_atomic(out.with_suffix(".json"), metrics)
-    write_table2({task_name: {clf.arch: metrics}}, out.with_suffix(".md"))
+    metrics = train_and_score(train, test, args.arch, out, out.with_suffix(".json"),
+                              Path(args.train), **parse_overrides(args.set))
+    write_table2({task_name: {metrics["arch"]: metrics}}, out.with_suffix(".md"))
     keys = ("accuracy", "precision", "recall", "f1", "roc_auc", "pr_auc", "brier", "ece")
     print(json.dumps({k: metrics.get(k) for k in keys}, indent=2))
     print(f"wrote {out}, {out.with_suffix('.json')}, {out.with_suffix('.md')}")

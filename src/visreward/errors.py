@@ -57,3 +57,10 @@ class StoreError(VisrewardError):
 class WorkFailed(VisrewardError):
     """Every work unit of a command failed (e.g. all of a tune's trials): the command
     exits non-zero; the message names the failures."""
+
+
+def warn(msg: str) -> None:
+    """Print ``visreward: warning: msg`` to stderr (a problem that does not stop the work)."""
+    import sys
+
+    print(f"visreward: warning: {msg}", file=sys.stderr)

@@ -15,6 +15,7 @@ other's half-written file into place (the temporary names are unique).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -138,9 +139,13 @@ def remove_leftovers(folder: str | Path, skip: tuple[str, ...] = ()) -> list[Pat
     return removed
 
 
-def write_bytes_atomic(path: str | Path, data: bytes) -> None:
-    with atomic_path(path) as tmp:
-        tmp.write_bytes(data)
+def file_sha256(path: str | os.PathLike[str]) -> str:
+    """The SHA-256 of a file's bytes, read in 1 MiB chunks."""
+    h = hashlib.sha256()
+    with Path(path).open("rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
 
 
 def write_text_atomic(path: str | Path, text: str) -> None:

@@ -168,7 +168,7 @@ def test_frames_in_info_belong_to_the_terminal_step():
 
 
 def test_health_summary_flags_exploitation(tmp_path):
-    from visreward.agents.train import health_summary
+    from visreward.agents.health import health_summary
 
     (tmp_path / "health.csv").write_text(
         "step,tp,fp,fn,tn,agreement,mean_visual_reward,mean_success_prob\n"

@@ -11,8 +11,9 @@ from visreward.agents import RunSpec
 from visreward.agents.algos import build_model, hyperparams
 from visreward.agents.checkpoints import checkpoints
 from visreward.agents.demo_buffer import DemoReplayBuffer, demo_transitions
+from visreward.agents.inputs import prepare_learner_demos
 from visreward.agents.spec import load_classifier, make_vec_env
-from visreward.agents.train import prepare_learner_demos, train_run
+from visreward.agents.train import train_run
 from visreward.classifiers import SuccessClassifier
 from visreward.cli import main
 from visreward.demos.collect import collect

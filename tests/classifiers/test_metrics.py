@@ -8,12 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from visreward.classifiers import (
-    classification_metrics,
-    expected_calibration_error,
-    table2_markdown,
-    write_table2,
-)
+from visreward.classifiers import classification_metrics, expected_calibration_error
+from visreward.report.table2 import table2_markdown, write_table2
 
 
 def test_perfect_and_known_values() -> None:

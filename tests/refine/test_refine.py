@@ -15,7 +15,7 @@ from visreward.cli import main
 from visreward.demos.collect import collect
 from visreward.demos.dataset import save_dataset
 from visreward.errors import ConfigError, UnknownNameError
-from visreward.refine import RefinableClassifier
+from visreward.refine import OnlineClassifier
 from visreward.refine.callback import REFINE_FIELDS, STATE_FILE, DemoEmbeddings
 from visreward.tasks import get_task
 
@@ -48,7 +48,7 @@ def test_embedding_path_matches_the_classifier_and_a_round_changes_it(demo_clf):
     embeddings give the same P; fitting the tail changes P and leaves the original alone."""
     demos, path = demo_clf
     clf = SuccessClassifier.load(path)
-    ref = RefinableClassifier(clf)
+    ref = OnlineClassifier(clf)
     from visreward.demos.dataset import load_dataset
 
     fs = load_dataset(demos).frame_set()
@@ -73,7 +73,7 @@ def test_a_progress_refinement_trains_the_progress_head_toward_its_targets(demo_
     from visreward.demos.dataset import load_dataset
 
     fs = load_dataset(demos).frame_set()
-    ref = RefinableClassifier(clf, head="progress")
+    ref = OnlineClassifier(clf, head="progress")
     d = DemoEmbeddings.of(ref, fs.frames, fs.success, fs.progress)
     assert len(d.pos_target) == len(d.pos) and len(d.neg_target) == len(d.neg)
     visited = ref.embed(fs.frames[~fs.success][::3])
@@ -89,13 +89,13 @@ def test_a_progress_refinement_trains_the_progress_head_toward_its_targets(demo_
     assert np.abs(after).mean() < np.abs(before).mean()  # toward 0, the negatives' target
     # the success refinement leaves the progress layer alone; the progress one trains it
     names = {id(p) for p in clf.model.progress.parameters()}
-    assert not names & {id(p) for p in RefinableClassifier(clf).tail}
+    assert not names & {id(p) for p in OnlineClassifier(clf).tail}
     from visreward.classifiers.models import build_model
 
     cnn = ArchConfig(kind="cnn", widths=(4, 8), head_width=8)
     no_head = SuccessClassifier(build_model(cnn), {**clf.metadata, "arch_config": cnn.to_dict()})
     with pytest.raises(ValueError, match="no progress head"):
-        RefinableClassifier(no_head, head="progress")
+        OnlineClassifier(no_head, head="progress")
 
 
 def test_visual_progress_vice_run_relabels_with_the_progress_head(tmp_path, demo_clf):
@@ -114,11 +114,11 @@ def test_visual_progress_vice_run_relabels_with_the_progress_head(tmp_path, demo
         rb = pickle.load(f)
     with np.load(ckpt / STATE_FILE) as z:
         store = z["store"]
-    final = RefinableClassifier(SuccessClassifier.load(run / "classifier.pt"), head="progress")
+    final = OnlineClassifier(SuccessClassifier.load(run / "classifier.pt"), head="progress")
     prog = final.outputs_from_embedding(store.reshape(-1, *store.shape[2:]))["progress"]
     np.testing.assert_allclose(rb.rewards[: rb.pos].reshape(-1), np.clip(prog, 0, 1) - 1,
                                atol=2e-2)
-    first = RefinableClassifier(SuccessClassifier.load(clf), head="progress")
+    first = OnlineClassifier(SuccessClassifier.load(clf), head="progress")
     old = first.outputs_from_embedding(store.reshape(-1, *store.shape[2:]))["progress"]
     assert np.abs(np.clip(old, 0, 1) - np.clip(prog, 0, 1)).max() > 1e-2
 
@@ -151,12 +151,12 @@ def test_vice_run_relabels_its_buffer_and_saves_versions(tmp_path, demo_clf, alg
         store = z["store"]
     n = rb.pos
     assert store.shape[0] == n == 600
-    ref = RefinableClassifier(final)
+    ref = OnlineClassifier(final)
     want = scale * (2 * ref.heads_from_embedding(store.reshape(-1, *store.shape[2:])) - 1)
     got = rb.rewards[:n].reshape(-1)
     np.testing.assert_allclose(got, want, atol=2e-2 * scale)
     # ... and not the rewards the first classifier gave
-    first = RefinableClassifier(SuccessClassifier.load(clf))
+    first = OnlineClassifier(SuccessClassifier.load(clf))
     old = scale * (2 * first.heads_from_embedding(store.reshape(-1, *store.shape[2:])) - 1)
     assert np.abs(old - got).max() > 1e-2
     ev = evaluate_run(run, episodes=1, progress=False)

@@ -17,8 +17,9 @@ import yaml
 from visreward.cli import main
 from visreward.errors import ConfigError, UnknownNameError
 from visreward.tune import SearchSpace, TuneConfig, tune
-from visreward.tune.report import open_study, show
+from visreward.tune.report import show
 from visreward.tune.runner import curve_score, point_value
+from visreward.tune.storage import open_study
 
 # learning_starts stays the packaged 1000, so each trial really trains 500 steps
 ARGS = ["--task", "pendulum", "--algo", "sac", "--steps", "1500", "--eval-every", "500",

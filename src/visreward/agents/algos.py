@@ -1,4 +1,4 @@
-"""The algorithm registry (SB3 DDPG, TD3, SAC, PPO) and hyperparameters from YAML.
+"""Hyperparameters from YAML for the registered algorithms (DDPG, TD3, SAC, PPO).
 
 Hyperparameters live in one YAML per algorithm (``configs/hyperparams/<algo>.yaml``),
 keyed by task with a ``default`` entry; ``key=value`` overrides from the command line are
@@ -9,36 +9,16 @@ from __future__ import annotations
 
 import contextlib
 import copy
-from dataclasses import dataclass
 from importlib import resources
 from typing import Any
 
 import numpy as np
 import yaml
-from stable_baselines3 import DDPG, PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
-from visreward.agents.engines import DEFAULT_ENGINE, get_engine
+from visreward.agents.engines import ALGORITHMS, DEFAULT_ENGINE, get_engine
 from visreward.errors import ConfigError
-from visreward.registry import Registry
-
-
-@dataclass(frozen=True)
-class AlgoSpec:
-    name: str
-    cls: type[BaseAlgorithm]
-    off_policy: bool
-
-
-ALGORITHMS: Registry[AlgoSpec] = Registry("algorithm")
-for _a in (
-    AlgoSpec("ddpg", DDPG, True),
-    AlgoSpec("td3", TD3, True),
-    AlgoSpec("sac", SAC, True),
-    AlgoSpec("ppo", PPO, False),
-):
-    ALGORITHMS.register(_a.name, _a)
 
 ACTION_NOISE: dict[str, Any] = {
     "normal": NormalActionNoise,

@@ -14,6 +14,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from visreward.agents.checkpoints import save_checkpoint
+from visreward.agents.episodes import run_test_episode
 from visreward.io import atomic_path
 from visreward.tasks import Task, episode_length, episode_success
 
@@ -51,15 +52,8 @@ def run_oracle_episodes(
     final oracle measures)."""
     succ, lens, rets, final = [], [], [], []
     for s in seeds:
-        obs, _ = env.reset(seed=s)
-        measures = []
-        done = False
-        while not done:
-            action, _ = model.predict(obs, deterministic=True)
-            obs, _, term, trunc, info = env.step(action)
-            measures.append(info["oracle_measure"])
-            done = term or trunc
-        m = np.asarray(measures)
+        infos, _, _ = run_test_episode(model, env, s)
+        m = np.asarray([i["oracle_measure"] for i in infos])
         succ.append(episode_success(m, task.threshold))
         lens.append(episode_length(m, task.threshold))
         rets.append(float(-m.sum()))

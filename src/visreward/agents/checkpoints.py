@@ -23,7 +23,6 @@ Loading a checkpoint unpickles it (SB3's format): load only run folders you trus
 
 from __future__ import annotations
 
-import hashlib
 import json
 import shutil
 import time
@@ -32,19 +31,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from visreward.io import atomic_dir, fsync_path
+from visreward.io import atomic_dir, file_sha256, fsync_path, read_json
 
 KEEP = 2
 """How many checkpoints a run keeps (the newest and the one before it)."""
 FORMAT = 2
-
-
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with path.open("rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def step_dir(folder: Path, step: int) -> Path:
@@ -70,7 +61,7 @@ def save_checkpoint(model: Any, folder: Path, extra: dict[str, Any] | None = Non
         if write_files is not None:
             write_files(tmp)
         files = {
-            p.name: {"size": p.stat().st_size, "sha256": _sha256(p)}
+            p.name: {"size": p.stat().st_size, "sha256": file_sha256(p)}
             for p in sorted(tmp.iterdir())
         }
         state = {
@@ -111,11 +102,11 @@ class CheckpointRef:
         return self.path / "replay_buffer.pkl"
 
     def state(self) -> dict[str, Any]:
-        d = json.loads((self.path / "state.json").read_text())
+        d = read_json(self.path / "state.json")
         if not isinstance(d, dict):
             raise ValueError("state.json is not an object")
         if self.legacy and (self.path / "wall.json").exists():
-            d.setdefault("wall_s", json.loads((self.path / "wall.json").read_text())["wall_s"])
+            d.setdefault("wall_s", read_json(self.path / "wall.json")["wall_s"])
         return d
 
 
@@ -130,7 +121,7 @@ def checkpoints(folder: Path) -> list[CheckpointRef]:
     out.sort(key=lambda c: c.step, reverse=True)
     if (folder / "state.json").exists() and (folder / "model.zip").exists():
         try:
-            step = int(json.loads((folder / "state.json").read_text())["num_timesteps"])
+            step = int(read_json(folder / "state.json")["num_timesteps"])
         except (ValueError, KeyError, TypeError):
             step = -1
         out.append(CheckpointRef(folder, step, legacy=True))
@@ -150,7 +141,7 @@ def check(ref: CheckpointRef) -> dict[str, Any]:
         p = ref.path / name
         if not p.exists():
             raise ValueError(f"{name} is missing")
-        if p.stat().st_size != meta["size"] or _sha256(p) != meta["sha256"]:
+        if p.stat().st_size != meta["size"] or file_sha256(p) != meta["sha256"]:
             raise ValueError(f"{name} does not match its recorded size and hash")
     return state
 

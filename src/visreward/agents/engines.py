@@ -28,6 +28,21 @@ from visreward.registry import Registry
 
 
 @dataclass(frozen=True)
+class AlgoSpec:
+    """A registered algorithm: its name (each engine's class is its upper-case form) and
+    whether it learns off-policy from a replay buffer."""
+
+    name: str
+    off_policy: bool
+
+
+ALGORITHMS: Registry[AlgoSpec] = Registry("algorithm")
+for _a in (AlgoSpec("ddpg", True), AlgoSpec("td3", True), AlgoSpec("sac", True),
+           AlgoSpec("ppo", False)):
+    ALGORITHMS.register(_a.name, _a)
+
+
+@dataclass(frozen=True)
 class Engine:
     """A library that trains the registered algorithms.
 
@@ -48,8 +63,6 @@ class Engine:
 
     def algo_class(self, algo: str) -> Any:
         """The engine's class of registered algorithm ``algo`` (``sac`` -> ``SAC``)."""
-        from visreward.agents.algos import ALGORITHMS
-
         ALGORITHMS.get(algo)
         try:
             mod = importlib.import_module(self.module)
@@ -63,8 +76,6 @@ class Engine:
     def translate(self, algo: str, params: dict[str, Any]) -> dict[str, Any]:
         """``params`` in the engine's names; :class:`ConfigError` naming every key the
         engine does not implement for ``algo`` (set to other than its default)."""
-        from visreward.agents.algos import ALGORITHMS
-
         kind = "off_policy" if ALGORITHMS.get(algo).off_policy else "on_policy"
         bad = [
             f"{k}={params[k]!r}"

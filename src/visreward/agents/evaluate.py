@@ -14,16 +14,14 @@ classifier's threshold, for those heads the run's classifier has (visual runs on
 
 from __future__ import annotations
 
-import json
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
+from visreward.agents.episodes import run_test_episode
 from visreward.agents.spec import (
     TEST_EPISODE_SEED,
     RunSpec,
@@ -32,30 +30,10 @@ from visreward.agents.spec import (
     load_model,
 )
 from visreward.errors import ConfigError
-from visreward.io import write_json_atomic
+from visreward.io import read_json, write_json_atomic
 from visreward.provenance import provenance
 from visreward.rewards import RewardSpec, VisualReward, get_reward, reward_specs
 from visreward.tasks import episode_length, episode_success, get_task
-
-
-def run_test_episode(
-    model: Any, env: gym.Env, seed: int
-) -> tuple[list[dict[str, Any]], float, float]:
-    """One deterministic episode: (each step's ``info``, the env's return, seconds spent
-    choosing actions and stepping, which includes rendering and the classifier)."""
-    obs, _ = env.reset(seed=seed)
-    infos: list[dict[str, Any]] = []
-    ret, seconds = 0.0, 0.0
-    done = False
-    while not done:
-        t0 = time.perf_counter()
-        action, _ = model.predict(obs, deterministic=True)
-        obs, r, term, trunc, info = env.step(action)
-        seconds += time.perf_counter() - t0
-        ret += float(r)
-        infos.append(info)
-        done = term or trunc
-    return infos, ret, seconds
 
 
 def episode_returns(
@@ -92,7 +70,7 @@ def evaluate_run(
         raise ConfigError(f"episodes must be a positive integer, got {episodes!r}")
     if not (run_dir / "model.zip").exists() or not (run_dir / "config.json").exists():
         raise ConfigError(f"{str(run_dir)!r} holds no finished run (model.zip, config.json)")
-    spec = RunSpec.from_dict(json.loads((run_dir / "config.json").read_text())["spec"])
+    spec = RunSpec.from_dict(read_json(run_dir / "config.json")["spec"])
     task = get_task(spec.task, threshold=spec.threshold)
     reward = get_reward(spec.reward)
     classifier = load_classifier(spec, run_dir)  # a refining run's final version

@@ -5,7 +5,6 @@ Public API::
     train_classifier(ds, "tcnn", seed=0) -> (SuccessClassifier, TrainHistory)
     evaluate_classifier(clf, test_ds) -> dict of metrics
     SuccessClassifier.load(path) / clf.save(path) / clf.predict(frames) -> (N,) float32
-    write_table2({task: {arch: metrics}}, "table2.md")
     ARCHITECTURES, ArchConfig, build_model, count_params_macs
     synthetic_dataset(n_episodes, length)  # a toy task for tests and smoke runs
 """
@@ -18,12 +17,9 @@ from visreward.classifiers.data import split_by_episode, synthetic_dataset
 from visreward.classifiers.engines import ENGINES, make_engine
 from visreward.classifiers.metrics import (
     METRIC_NAMES,
-    PAPER_TABLE2,
     classification_metrics,
     evaluate_classifier,
     expected_calibration_error,
-    table2_markdown,
-    write_table2,
 )
 from visreward.classifiers.models import (
     ARCHITECTURES,
@@ -39,7 +35,6 @@ __all__ = [
     "FORMAT_NAME",
     "FORMAT_VERSION",
     "METRIC_NAMES",
-    "PAPER_TABLE2",
     "ArchConfig",
     "SuccessClassifier",
     "TrainConfig",
@@ -53,7 +48,5 @@ __all__ = [
     "make_engine",
     "split_by_episode",
     "synthetic_dataset",
-    "table2_markdown",
     "train_classifier",
-    "write_table2",
 ]

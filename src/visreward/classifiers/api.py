@@ -160,10 +160,6 @@ class SuccessClassifier:
             raise ConfigError(f"engine must be one of {ENGINES}, got {engine!r}")
         self.engine_name, self.num_threads, self._engine = engine, num_threads, None
 
-    def refresh(self) -> None:
-        """Forget the inference copy (call after changing ``model``'s weights)."""
-        self._engine = None
-
     def check_compatible(self, task_name: str, camera: Mapping[str, Any] | None,
                          revision: int | None = None) -> None:
         """Raise :class:`CheckpointError` unless trained for this task and camera dict (and,

@@ -21,6 +21,7 @@ import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -329,3 +330,24 @@ def train_classifier(train: DemoDataset, arch: str | ArchConfig = "tcnn", *,
         model, arch=arch_name, task=train.task, data_sha256=train.fingerprint(),
         train_config=train_config, metrics=metrics)
     return clf, history
+
+
+def train_and_score(train: DemoDataset, test: DemoDataset, arch: str, path: Path,
+                    scores: Path, train_data: Path, **options: Any) -> dict[str, Any]:
+    """Train ``arch`` on ``train``, save it to ``path`` (recording ``train_data``, the file
+    the demonstrations came from, for refinement), reload it from there and score the saved
+    classifier on ``test``; the metrics (with ``train_s``) are written to ``scores`` and
+    returned."""
+    from visreward.classifiers.metrics import evaluate_classifier
+    from visreward.io import write_json_atomic
+
+    t0 = time.perf_counter()
+    clf, _hist = train_classifier(train, arch, **options)
+    clf.metadata["train_data"] = str(Path(train_data).resolve())
+    train_s = time.perf_counter() - t0
+    path.parent.mkdir(parents=True, exist_ok=True)
+    clf.save(path)
+    metrics = evaluate_classifier(SuccessClassifier.load(path), test)
+    metrics["train_s"] = round(train_s, 1)
+    write_json_atomic(scores, metrics)
+    return metrics

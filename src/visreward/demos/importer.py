@@ -33,10 +33,10 @@ from visreward.demos.labels import (
     EpisodeLabels,
     check_names,
     episode_summary,
-    file_sha256,
     read_labels,
 )
 from visreward.errors import ConfigError, DatasetError
+from visreward.io import file_sha256
 from visreward.provenance import provenance
 from visreward.tasks.camera import IMAGE_SIZE
 

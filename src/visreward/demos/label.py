@@ -16,9 +16,10 @@ import base64
 import io
 import json
 import os
+from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -26,8 +27,20 @@ from visreward.demos.dataset import DemoDataset
 from visreward.demos.labels import LABELS_FORMAT, LABELS_VERSION
 from visreward.io import write_text_atomic
 
-if TYPE_CHECKING:
-    from visreward.classifiers import SuccessClassifier
+
+class FrameScorer(Protocol):
+    """What the page needs of a success classifier (a
+    :class:`visreward.classifiers.SuccessClassifier` is one): P(success) per frame, its
+    decision threshold, and a check that it was trained for the dataset's task and camera."""
+
+    @property
+    def threshold(self) -> float: ...
+
+    def predict(self, frames: Any) -> np.ndarray: ...
+
+    def check_compatible(self, task_name: str, camera: Mapping[str, Any] | None,
+                         revision: int | None = None) -> None: ...
+
 
 _PLACEHOLDER = "__VISREWARD_DATA__"
 JPEG_QUALITY = 90
@@ -59,7 +72,7 @@ def _data_uri(frame: np.ndarray) -> str:
     return "data:image/jpeg;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def page_data(ds: DemoDataset, classifier: SuccessClassifier | None = None, *,
+def page_data(ds: DemoDataset, classifier: FrameScorer | None = None, *,
               dataset_name: str = "dataset", classifier_name: str = "classifier"
               ) -> dict[str, Any]:
     """What the page embeds: per episode its name, frames (data URIs), stored labels and,
@@ -103,7 +116,7 @@ def render_page(data: dict[str, Any]) -> str:
 
 
 def write_label_page(ds: DemoDataset, path: str | os.PathLike[str],
-                     classifier: SuccessClassifier | None = None, *,
+                     classifier: FrameScorer | None = None, *,
                      dataset_name: str = "dataset", classifier_name: str = "classifier"
                      ) -> Path:
     """Write the labelling page of ``ds`` to ``path`` atomically; returns the path."""

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import hashlib
 import json
 import os
 from collections.abc import Mapping, Sequence
@@ -41,6 +40,7 @@ import numpy as np
 
 from visreward.demos.dataset import DemoDataset
 from visreward.errors import ConfigError
+from visreward.io import file_sha256
 
 LABELS_FORMAT = "visreward-labels"
 LABELS_VERSION = 1
@@ -88,15 +88,6 @@ def from_success(success: Sequence[bool] | np.ndarray) -> EpisodeLabels:
     if s[k:].all():
         return EpisodeLabels(first_success=None if k == len(s) else k)
     return EpisodeLabels(frames=tuple(bool(v) for v in s))
-
-
-def labels_document(labels: Mapping[str, EpisodeLabels]) -> dict[str, Any]:
-    """The JSON document (the schema above) of ``labels``."""
-    return {
-        "format": LABELS_FORMAT,
-        "version": LABELS_VERSION,
-        "episodes": {name: lab.to_json() for name, lab in labels.items()},
-    }
 
 
 def _entry(name: str, value: Any, where: str) -> EpisodeLabels:
@@ -183,10 +174,6 @@ def episode_summary(success: np.ndarray) -> tuple[bool, int]:
     oracle's :func:`~visreward.tasks.episode_length`."""
     s = np.asarray(success, dtype=bool)
     return bool(s[-1]), int(np.argmax(s)) + 1 if s.any() else len(s)
-
-
-def file_sha256(path: str | os.PathLike[str]) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def relabel(ds: DemoDataset, labels: Mapping[str, EpisodeLabels],

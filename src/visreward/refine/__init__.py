@@ -21,7 +21,7 @@ every visited frame is kept as its trunk output (512 float16 values, 1 KiB, inst
 exactly from those, in a fraction of a second per 10k transitions.
 """
 
-from visreward.refine.classifier import RefinableClassifier
+from visreward.refine.classifier import OnlineClassifier
 from visreward.refine.labellers import LABELLERS, Labeller, OracleLabeller
 from visreward.refine.modes import REFINE_MODES, RefineSettings, check_refine_mode
 
@@ -29,8 +29,8 @@ __all__ = [
     "LABELLERS",
     "REFINE_MODES",
     "Labeller",
+    "OnlineClassifier",
     "OracleLabeller",
-    "RefinableClassifier",
     "RefineSettings",
     "check_refine_mode",
 ]

@@ -1,6 +1,6 @@
 """The refinement callback: stores what the policy saw, refines, relabels the replay buffer.
 
-:class:`Refiner` is an SB3 callback (it works the same under SBX, whose off-policy
+:class:`RefinementCallback` is an SB3 callback (it works the same under SBX, whose off-policy
 algorithms use SB3's replay buffers and rollout loop). Per vector step it keeps the trunk
 embedding of every env's frame:
 
@@ -18,7 +18,7 @@ with the old classifier); no reward of the old classifier outlives one rollout, 
 is nothing to relabel.
 
 Each round saves the new classifier version as ``classifiers/step-<N>.pt`` in the run
-folder and updates :attr:`Refiner.stats` (rounds, labels used, loss, P on the
+folder and updates :attr:`RefinementCallback.stats` (rounds, labels used, loss, P on the
 demonstrations' success frames), which ``health.csv`` records.
 """
 
@@ -37,7 +37,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from visreward.io import atomic_path, ensure_dir
-from visreward.refine.classifier import EMBED_DTYPE, RefinableClassifier
+from visreward.refine.classifier import EMBED_DTYPE, OnlineClassifier
 from visreward.refine.labellers import Labeller
 from visreward.rewards.base import RewardSpec
 
@@ -60,7 +60,7 @@ class DemoEmbeddings:
     neg_target: np.ndarray | None = None
 
     @classmethod
-    def of(cls, clf: RefinableClassifier, frames: np.ndarray, success: np.ndarray,
+    def of(cls, clf: OnlineClassifier, frames: np.ndarray, success: np.ndarray,
            progress: np.ndarray | None = None) -> DemoEmbeddings:
         """``progress``: each frame's progress target (what the classifier's progress head
         was trained to regress), for a progress refinement."""
@@ -89,8 +89,8 @@ class _Growable:
         self.filled = max(self.filled, slot + 1)
 
 
-class Refiner(BaseCallback):
-    """Refines a :class:`RefinableClassifier` during RL (see the module docstring).
+class RefinementCallback(BaseCallback):
+    """Refines a :class:`OnlineClassifier` during RL (see the module docstring).
 
     Args:
         clf: the live classifier (the one the visual reward wrapper scores with).
@@ -108,14 +108,14 @@ class Refiner(BaseCallback):
             env's are).
     """
 
-    def __init__(self, clf: RefinableClassifier, mode: str, every: int,
+    def __init__(self, clf: OnlineClassifier, mode: str, every: int,
                  demos: DemoEmbeddings, reward: RewardSpec, out: Path, *,
                  labeller: Labeller | None = None, queries: int = 0,
                  rounds_planned: int = 1, seed: int = 0,
                  log: Callable[[str], None] = print, reward_scale: float = 1.0) -> None:
         super().__init__()
         if mode not in ("vice", "query"):
-            raise ValueError(f"Refiner mode must be 'vice' or 'query', got {mode!r}")
+            raise ValueError(f"RefinementCallback mode must be 'vice' or 'query', got {mode!r}")
         if mode == "query" and labeller is None:
             raise ValueError("query refinement needs a labeller")
         self.clf, self.mode, self.every, self.demos = clf, mode, every, demos
@@ -161,8 +161,8 @@ class Refiner(BaseCallback):
     def _on_step(self) -> bool:
         emb = self.clf.last_embedding
         if emb is None:
-            raise RuntimeError("Refiner needs the run's VecVisualReward to score with its "
-                               "RefinableClassifier")
+            raise RuntimeError("RefinementCallback needs the run's VecVisualReward to score "
+                               "with its OnlineClassifier")
         if self.store is not None:
             rb = self.model.replay_buffer  # type: ignore[attr-defined]
             self.store.put(int(rb.pos), emb)

@@ -1,6 +1,6 @@
 """A success classifier whose success tail learns during RL (see :mod:`visreward.refine`).
 
-:class:`RefinableClassifier` fits the :class:`~visreward.rewards.base.FrameClassifier`
+:class:`OnlineClassifier` fits the :class:`~visreward.rewards.base.FrameClassifier`
 protocol, so the visual reward wrappers use it like a fixed one. Each forward also keeps
 the trunk's output of its frames (:attr:`last_embedding`, float16), which the refiner
 stores per transition; :meth:`outputs_from_embedding` scores stored embeddings with the
@@ -33,7 +33,7 @@ EMBED_DTYPE = np.float16
 _CHUNK = 4096
 
 
-class RefinableClassifier:
+class OnlineClassifier:
     """Wraps a :class:`SuccessClassifier` (copied: the caller's stays as it is).
 
     Attributes:
@@ -102,7 +102,7 @@ class RefinableClassifier:
             raise ValueError(f"architecture {self.clf.arch!r} has no progress head")
         return prog
 
-    def warm_up(self) -> RefinableClassifier:
+    def warm_up(self) -> OnlineClassifier:
         s = self.clf.image_size
         self._run(np.zeros((1, s, s, 3), dtype=np.uint8))
         return self

@@ -6,14 +6,13 @@ that training did not store.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
-from visreward.io import write_text_atomic
+from visreward.io import read_json, write_text_atomic
 from visreward.report.curves import plot_curves
 from visreward.report.stats import (
     improvement,
@@ -331,7 +330,7 @@ def _downstream_section(df: pd.DataFrame, primary: str) -> list[str]:
 
 def write_report(root: str | Path) -> Path:
     """Write ``report.md``, ``tables/*.tex`` and ``curves.png`` under the study folder."""
-    from visreward.classifiers import table2_markdown
+    from visreward.report.table2 import table2_markdown
 
     root = Path(root)
     df = (
@@ -340,7 +339,7 @@ def write_report(root: str | Path) -> Path:
         else gather_results(root)
     )
     (root / "tables").mkdir(exist_ok=True)
-    meta = json.loads((root / "study.json").read_text()) if (root / "study.json").exists() else {}
+    meta = read_json(root / "study.json") if (root / "study.json").exists() else {}
     lines = [
         f"# visreward study report: {meta.get('config', {}).get('name', root.name)}",
         "",

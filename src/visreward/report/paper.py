@@ -1,4 +1,4 @@
-"""The paper's reported numbers (Tables 4 and 5), to print beside ours. Not targets."""
+"""The paper's reported numbers (Tables 2, 4 and 5), to print beside ours. Not targets."""
 
 from __future__ import annotations
 
@@ -147,3 +147,18 @@ PAPER_CLAIMS = (
     ("dense beats sparse (oracle)", "dense", "sparse"),
     ("visual dense beats visual sparse", "visual-dense", "visual-sparse"),
 )
+
+PAPER_TABLE2: dict[str, dict[str, dict[str, float]]] = {
+    # task -> arch -> metric, from the paper's table of classifier results; its "AUC" is PR-AUC.
+    "pendulum": {"cnn": dict(accuracy=1.0, precision=1.0, recall=1.0, f1=1.0, pr_auc=1.0),
+                 "tcnn": dict(accuracy=1.0, precision=1.0, recall=1.0, f1=1.0, pr_auc=1.0)},
+    "reacher": {"cnn": dict(accuracy=0.738, precision=0.970, recall=0.704, f1=0.816, pr_auc=0.962),
+                "tcnn": dict(accuracy=0.872, precision=0.970, recall=0.872, f1=0.918,
+                             pr_auc=0.982)},
+    "pusher": {"cnn": dict(accuracy=0.990, precision=0.992, recall=0.994, f1=0.993, pr_auc=1.0),
+               "tcnn": dict(accuracy=0.992, precision=0.994, recall=0.994, f1=0.994, pr_auc=1.0)},
+    "fetch-reach": {"cnn": dict(accuracy=0.898, precision=0.908, recall=0.982, f1=0.943,
+                                pr_auc=0.976),
+                    "tcnn": dict(accuracy=0.948, precision=0.966, recall=0.975, f1=0.970,
+                                 pr_auc=0.989)},
+}

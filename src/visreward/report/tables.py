@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -10,7 +9,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from visreward.io import atomic_path
+from visreward.io import atomic_path, read_json
 from visreward.report.paper import (
     PAPER_ALGO_ORDER,
     PAPER_TABLE4,
@@ -72,7 +71,7 @@ def gather_results(root: str | Path, paths: Iterable[Path] | None = None) -> pd.
     if paths is None:
         paths = (root / "runs").glob("**/result.json")
     for p in sorted(paths):
-        r = json.loads(p.read_text())
+        r = read_json(p)
         s, ev, tr = r["spec"], r["eval"], r["train"]
         health = tr.get("health") or {}
         rows.append(
@@ -250,6 +249,6 @@ def latex(head: list[str], rows: list[list[str]], caption: str) -> str:
 def classifier_table(root: Path) -> dict[str, dict[str, Any]]:
     out: dict[str, dict[str, Any]] = {}
     for p in sorted((root / "classifiers").glob("*.json")):
-        m = json.loads(p.read_text())
+        m = read_json(p)
         out.setdefault(m["task"], {})[m["arch"]] = m
     return out

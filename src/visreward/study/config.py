@@ -6,7 +6,6 @@ work starts. Presets ship in ``visreward/configs/studies/<name>.yaml``.
 
 from __future__ import annotations
 
-import hashlib
 import json
 from dataclasses import asdict, dataclass, field
 from importlib import resources
@@ -116,13 +115,6 @@ class StudyConfig:
 
     def to_dict(self) -> dict[str, Any]:
         return json.loads(json.dumps(asdict(self)))
-
-    def digest(self, *keys: str) -> str:
-        """A short hash of the named fields (all when none): decides whether a stage's
-        outputs still match the config."""
-        d = self.to_dict()
-        sub = {k: d[k] for k in keys} if keys else d
-        return hashlib.sha256(json.dumps(sub, sort_keys=True).encode()).hexdigest()[:16]
 
 
 NAME_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_.")

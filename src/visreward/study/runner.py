@@ -16,7 +16,7 @@ from typing import Any
 
 from visreward.agents.spec import RunSpec
 from visreward.errors import VisrewardError
-from visreward.io import ensure_dir, remove_leftovers, write_json_atomic
+from visreward.io import ensure_dir, read_json, remove_leftovers, write_json_atomic
 from visreward.locks import FolderLock
 from visreward.plugins import for_workers
 from visreward.provenance import provenance
@@ -162,7 +162,7 @@ def stage_demos(cfg: StudyConfig, store: Store) -> None:
 
 def stage_classifiers(cfg: StudyConfig, store: Store) -> dict[str, dict[str, Any]]:
     """Train every architecture on every task, score it on the test demos (Table 2)."""
-    from visreward.classifiers import SuccessClassifier, evaluate_classifier, train_classifier
+    from visreward.classifiers.train import train_and_score
     from visreward.demos.dataset import load_dataset
 
     table: dict[str, dict[str, Any]] = {}
@@ -173,26 +173,18 @@ def stage_classifiers(cfg: StudyConfig, store: Store) -> dict[str, dict[str, Any
             train_digest = _classifier_digest(cfg, task, arch)
             if store.matches(path, train_digest) and scores.exists():
                 _log(f"classifier {task}/{arch}: up to date, skipped")
-                table.setdefault(task, {})[arch] = json.loads(scores.read_text())
+                table.setdefault(task, {})[arch] = read_json(scores)
                 continue
             if train is None:
                 train = load_dataset(store.demos(task, "train"))
                 test = load_dataset(store.demos(task, "test"))
             assert test is not None
-            t0 = time.perf_counter()
-            clf, _hist = train_classifier(train, arch, **cfg.classifier_train)
-            clf.metadata["train_data"] = str(store.demos(task, "train").resolve())
-            train_s = time.perf_counter() - t0
-            path.parent.mkdir(parents=True, exist_ok=True)
-            clf.save(path)
-            clf = SuccessClassifier.load(path)
-            metrics = evaluate_classifier(clf, test)
-            metrics["train_s"] = round(train_s, 1)
-            write_json_atomic(scores, metrics)
+            metrics = train_and_score(train, test, arch, path, scores,
+                                      store.demos(task, "train"), **cfg.classifier_train)
             store.stamp(path, train_digest)
             table.setdefault(task, {})[arch] = metrics
             _log(
-                f"classifier {task}/{arch}: trained in {train_s:.0f} s, test acc "
+                f"classifier {task}/{arch}: trained in {metrics['train_s']:.0f} s, test acc "
                 f"{metrics['accuracy']:.3f} F1 {metrics['f1']:.3f}"
             )
     return table
@@ -426,7 +418,7 @@ def _stored_config(store: Store) -> StudyConfig:
         raise VisrewardError(f"{str(store.root)!r} is not a study folder (no study.json)")
     from visreward.study.config import parse_config
 
-    stored = dict(json.loads(meta.read_text())["config"])
+    stored = dict(read_json(meta)["config"])
     if "reward_classifier" in stored:  # written before reward_classifiers was an axis
         stored["reward_classifiers"] = [stored.pop("reward_classifier")]
     return parse_config(stored, str(meta))
@@ -478,7 +470,7 @@ def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
     left = [spec for spec, st in pairs if st != "done"]
     if left:
         meta = store.root / "study.json"
-        workers = int(json.loads(meta.read_text()).get("workers") or cfg.workers)
+        workers = int(read_json(meta).get("workers") or cfg.workers)
         model = CostModel(cfg.eval_episodes, _results(store, pairs))
         eta = format_left(time_left(model, left, workers=workers))
         head += f"; about {eta} left on {workers} worker(s)"

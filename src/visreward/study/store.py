@@ -190,19 +190,6 @@ class Store:
         same_hyperparams = cfg.get("hyperparams") == _recorded_form(spec)
         return same_spec(cfg.get("spec") or {}, spec) and same_hyperparams
 
-    def state(self, slug: str, digest: str | None = None) -> str:
-        """'done' (or 'stale' when ``digest`` is given and differs), 'failed', 'started'
-        or 'queued', from the files alone."""
-        d = self.run_dir(slug)
-        stored = self.stored_result(slug)
-        if stored is not None:
-            return "done" if digest is None or stored.get("digest") == digest else "stale"
-        if (d / "failed.json").exists():
-            return "failed"
-        if d.exists() and any(p.name != ".lock" for p in d.iterdir()):
-            return "started"
-        return "queued"
-
     # -- keeping old work aside ---------------------------------------------------------
     def aside_dir(self, stamp: str) -> Path:
         """Where this invocation keeps superseded work: ``superseded/<stamp>/``."""

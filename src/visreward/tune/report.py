@@ -14,23 +14,11 @@ from visreward.agents.algos import hyperparams
 from visreward.errors import ConfigError
 from visreward.io import atomic_path, write_json_atomic, write_text_atomic
 from visreward.provenance import git_commit
-from visreward.tune.runner import STUDY_NAME, _optuna, storage_url
 from visreward.tune.space import Dimension, SearchSpace
+from visreward.tune.storage import open_study, optuna_module
 
 STATES = {"COMPLETE": "complete", "PRUNED": "pruned", "FAIL": "failed", "RUNNING": "running",
           "WAITING": "waiting"}
-
-
-def open_study(folder: Path) -> Any:
-    """The study of a tuning folder; ConfigError when it holds none."""
-    optuna = _optuna()
-    if not (folder / "tune.db").is_file():
-        raise ConfigError(f"{str(folder)!r} is not a tuning folder (no tune.db in it)")
-    try:
-        return optuna.load_study(study_name=STUDY_NAME, storage=storage_url(folder))
-    except Exception as exc:  # a foreign or damaged database
-        raise ConfigError(f"{str(folder / 'tune.db')!r} holds no visreward tuning "
-                          f"({type(exc).__name__}: {exc})") from None
 
 
 def _space_of(config: dict[str, Any]) -> SearchSpace:
@@ -59,7 +47,7 @@ def trial_rows(study: Any) -> list[dict[str, Any]]:
 
 def best_trial(study: Any) -> Any:
     """The complete trial of the highest objective (the earliest of equals), or None."""
-    optuna = _optuna()
+    optuna = optuna_module()
     done = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
     return max(done, key=lambda t: (t.value, -t.number)) if done else None
 
@@ -99,7 +87,7 @@ def best_entry(study: Any) -> tuple[dict[str, Any], str] | None:
 def importances(study: Any) -> dict[str, float]:
     """Optuna's parameter importances over the complete trials ({} with fewer than two, or
     when every trial drew the same values)."""
-    optuna = _optuna()
+    optuna = optuna_module()
     done = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
     if len(done) < 2:
         return {}

@@ -25,21 +25,21 @@ import contextlib
 import csv
 import sys
 import time
-import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 from visreward.agents.engines import DEFAULT_ENGINE
 from visreward.agents.spec import RunSpec
-from visreward.errors import ConfigError, SetupError, WorkFailed
+from visreward.errors import ConfigError, WorkFailed
 from visreward.io import ensure_dir
 from visreward.locks import FolderLock
 from visreward.provenance import provenance
 from visreward.tasks import get_task
+from visreward.tune.report import write_outputs
 from visreward.tune.space import SearchSpace
+from visreward.tune.storage import STUDY_NAME, optuna_module, storage_url
 
-STUDY_NAME = "tune"
 PRUNERS = ("median", "none", "threshold=X")
 
 
@@ -159,23 +159,8 @@ def pruner_threshold(name: str) -> float | None:
     raise ConfigError(f"unknown pruner {name!r}; allowed: {', '.join(PRUNERS)}")
 
 
-def _optuna() -> Any:
-    try:
-        import optuna
-    except ImportError:
-        raise SetupError("visreward tune needs Optuna: bash scripts/setup.sh "
-                         "(or .venv/bin/pip install -e .)") from None
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
-    return optuna
-
-
-def storage_url(folder: Path) -> str:
-    return f"sqlite:///{(folder / 'tune.db').resolve()}"
-
-
 def _pruner(cfg: TuneConfig) -> Any:
-    optuna = _optuna()
+    optuna = optuna_module()
     if cfg.pruner == "none":
         return optuna.pruners.NopPruner()
     x = pruner_threshold(cfg.pruner)
@@ -186,7 +171,7 @@ def _pruner(cfg: TuneConfig) -> Any:
 
 
 def _load_study(cfg: TuneConfig, folder: Path, sampler_seed: int, create: bool = False) -> Any:
-    optuna = _optuna()
+    optuna = optuna_module()
     sampler = optuna.samplers.TPESampler(seed=sampler_seed, n_startup_trials=cfg.startup_trials,
                                          constant_liar=True)
     storage = optuna.storages.RDBStorage(storage_url(folder),
@@ -231,7 +216,7 @@ def run_trial(item: dict[str, Any]) -> dict[str, Any]:
     load_for_item(item)  # the driver's plugins: a plugin task's trial needs them
     from visreward.agents.train import train_run
 
-    optuna = _optuna()
+    optuna = optuna_module()
     cfg = TuneConfig(**item["config"])
     folder = Path(item["folder"])
     study = _load_study(cfg, folder, int(item["sampler_seed"]))
@@ -285,9 +270,8 @@ def tune(cfg: TuneConfig, out: str | Path, *, backend: str = "local", workers: i
     parameters tried again first."""
     from visreward.plugins import for_workers
     from visreward.study.backends import make_backend, threads_per_worker
-    from visreward.tune.report import write_outputs
 
-    _optuna()
+    optuna_module()
     folder = ensure_dir(out, "tuning folder")
     be = make_backend(backend, workers, address)
     with FolderLock(folder, "tuning folder"):
@@ -349,7 +333,7 @@ def tune(cfg: TuneConfig, out: str | Path, *, backend: str = "local", workers: i
 def _recover_killed(study: Any, log: Any) -> None:
     """Trials left RUNNING by a killed tune (the folder lock is ours, so none is live):
     recorded as failed, their parameters enqueued to be tried first."""
-    optuna = _optuna()
+    optuna = optuna_module()
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
         study._storage.set_trial_user_attr(t._trial_id, "error", "killed while running")
         study._storage.set_trial_state_values(t._trial_id, optuna.trial.TrialState.FAIL)

@@ -15,8 +15,9 @@ import numpy as np
 
 from visreward.agents.spec import RunSpec
 from visreward.errors import ConfigError
-from visreward.io import write_json_atomic, write_text_atomic
-from visreward.tune.report import best_trial, load_best, open_study
+from visreward.io import read_json, write_json_atomic, write_text_atomic
+from visreward.tune.report import best_trial, load_best
+from visreward.tune.storage import open_study
 
 ARMS = ("packaged", "tuned")
 
@@ -43,7 +44,7 @@ def _validate_one(item: dict[str, Any]) -> dict[str, Any]:
     train = train_run(spec, run_dir, resume=True, torch_threads=threads,
                       command=item.get("command"))
     done = run_dir / "eval.json"
-    ev = json.loads(done.read_text()) if done.exists() else {}
+    ev = read_json(done) if done.exists() else {}
     if ev.get("episodes") != item["episodes"]:
         ev = evaluate_run(run_dir, item["episodes"], progress=False)
     return {"arm": item["arm"], "seed": spec.seed, "success_rate": ev["success_rate"],
@@ -67,7 +68,7 @@ def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
     # the best trial's resolved hyperparameters, whole: best.yaml holds what differs from the
     # file's default (a task block), which as overrides would keep the packaged task keys
     win = best_trial(study)  # not None: load_best found its best.yaml
-    tuned = json.loads((folder / win.user_attrs["run_dir"] / "config.json").read_text())[
+    tuned = read_json(folder / win.user_attrs["run_dir"] / "config.json")[
         "hyperparams"]
     used = int(cfg["seed"])
     if not seeds:
@@ -150,7 +151,7 @@ def _hyperparams(folder: Path, summary: dict[str, Any], arm: str) -> Any:
     if f"{arm}_hyperparams" in summary:
         return summary[f"{arm}_hyperparams"]
     run = run_folder(folder, arm, summary["seeds"][0]) / "config.json"
-    return json.loads(run.read_text())["hyperparams"] if run.is_file() else None
+    return read_json(run)["hyperparams"] if run.is_file() else None
 
 
 def _compare_row(s: dict[str, Any]) -> str:
