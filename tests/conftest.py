@@ -1,3 +1,63 @@
+"""Shared test set-up: headless rendering, and the session's one Ray cluster (started with
+the commands of docs/guide.md's "Running on a Ray cluster", as a user would)."""
+
 import os
+import re
+import subprocess
+import tempfile
+from pathlib import Path
+
+import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+# The guide's cluster runs with Ray's token authentication off, on every node and for every
+# driver (docs/guide.md, "Running on a Ray cluster"); Ray reads this when it is imported.
+os.environ.setdefault("RAY_AUTH_MODE", "disabled")
+
+ROOT = Path(__file__).resolve().parents[1]
+GUIDE = ROOT / "docs" / "guide.md"
+
+
+def cluster_commands() -> dict[str, str]:
+    """The guide's cluster commands by role: ``head``, ``node``, ``study``, ``stop``."""
+    section = GUIDE.read_text().split("## Running on a Ray cluster", 1)[1].split("\n## ", 1)[0]
+    match = re.search(r"^```console\n(.*?)^```", section, re.M | re.S)
+    assert match, "the guide's Ray section has no console block"
+    lines = [ln.strip() for ln in re.sub(r"\\\n\s*", " ", match.group(1)).splitlines()]
+    commands = [ln for ln in lines if ln and not ln.startswith("#")]
+    roles = {"head": "ray start --head", "node": "ray start --address",
+             "study": "study run", "stop": "ray stop"}
+    found = {role: [c for c in commands if key in c] for role, key in roles.items()}
+    assert all(len(v) == 1 for v in found.values()), found
+    return {role: v[0] for role, v in found.items()}
+
+
+def sh(command: str, env: dict[str, str], timeout: float = 300) -> str:
+    out = subprocess.run(command, shell=True, cwd=ROOT, env=env, capture_output=True,
+                         text=True, timeout=timeout)
+    assert out.returncode == 0, f"{command}\n{out.stdout[-3000:]}\n{out.stderr[-3000:]}"
+    return out.stdout + out.stderr
+
+
+@pytest.fixture(scope="session")
+def ray_cluster():
+    """A head and a second node on this machine, as the guide starts them (one cluster per
+    test session; the tests connect to it in-process and through the CLI)."""
+    ray = pytest.importorskip("ray", reason="the ray extra is installed by scripts/setup.sh")
+    home = tempfile.mkdtemp(prefix="vr-ray-", dir="/tmp")  # Ray's token and settings
+    env = {**os.environ, "HOME": home}
+    cmds = cluster_commands()
+    sh(cmds["head"], env)
+    try:
+        sh(cmds["node"].replace("HEAD", "127.0.0.1"), env)
+        old_home = os.environ["HOME"]
+        os.environ["HOME"] = home
+        ray.init(address="auto", log_to_driver=False)
+        address = ray.get_runtime_context().gcs_address
+        yield {"env": env, "commands": cmds, "home": Path(home), "address": address}
+        ray.shutdown()
+        os.environ["HOME"] = old_home
+    finally:
+        sh(cmds["stop"], env)
+
+

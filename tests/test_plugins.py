@@ -9,7 +9,6 @@ import os
 import shutil
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 import pytest
@@ -177,36 +176,12 @@ def test_example_study_on_two_local_workers(local_study):
     assert "2 done" in ok(status)
 
 
-@pytest.fixture(scope="module")
-def ray_cluster():
-    """A local Ray cluster started *here*: its workers see neither the CLI's PYTHONPATH nor
-    its plugins, as the nodes of a real cluster would not."""
-    ray = pytest.importorskip("ray", reason="the ray extra is installed by scripts/setup.sh")
-    tmp = tempfile.mkdtemp(prefix="vr-ray-", dir="/tmp")  # short: Ray's socket paths
-    old_home = os.environ.get("HOME")
-    os.environ["HOME"] = tmp  # Ray's auth token and settings stay in the test's folder
-    for attempt in (1, 2):  # a busy machine can miss Ray's start-up deadline once
-        try:
-            ctx = ray.init(num_cpus=2, _temp_dir=tmp, include_dashboard=False,
-                           log_to_driver=False, _node_ip_address="127.0.0.1")
-            break
-        except RuntimeError as exc:
-            ray.shutdown()
-            if attempt == 2:
-                # seen only in the full suite, after tests/study/test_ray.py's cluster in the
-                # same process: Ray's GCS misses its start-up deadline. Said, never faked.
-                os.environ["HOME"] = old_home or ""
-                pytest.skip(f"a second local Ray cluster did not start in this process: {exc}")
-    yield ctx.address_info["gcs_address"], tmp
-    ray.shutdown()
-    if old_home is not None:
-        os.environ["HOME"] = old_home
-
-
 def test_example_study_on_ray(local_study, ray_cluster, tmp_path):
-    """The same study on Ray; its demos and classifier are the local study's (stages whose
-    outputs match are skipped), so only the runs, on Ray workers, are new."""
-    address, home = ray_cluster
+    """The same study on the session's Ray cluster, whose nodes were started without the
+    CLI's PYTHONPATH or plugins, as a real cluster's would be; its demos and classifier are
+    the local study's (stages whose outputs match are skipped), so only the runs, on Ray
+    workers, are new."""
+    address, home = ray_cluster["address"], str(ray_cluster["home"])
     out = tmp_path / "ray"
     out.mkdir()
     for stage in ("demos", "classifiers"):

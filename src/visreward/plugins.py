@@ -118,17 +118,11 @@ def plugin_records() -> list[dict[str, Any]]:
     return [asdict(r) for r in _LOADED.values()]
 
 
-def load_for_item(item: dict[str, Any]) -> None:
-    """In a worker: import the plugins a work item carries (:func:`for_workers`), before
-    anything reads a registry."""
-    load_plugins(item.get("plugins", ()), source="work item",
-                 search_path=item.get("plugin_path", ()))
-
-
 def for_workers() -> dict[str, list[str]]:
-    """What a work item carries so that its worker loads this process's plugins:
-    ``plugins`` (canonical names, in load order) and ``plugin_path`` (the folders the module
-    plugins were found in, which a worker started elsewhere, e.g. by a Ray node, may lack)."""
+    """What a work item (:class:`visreward.study.work.WorkItem`) carries so that its worker
+    loads this process's plugins: ``plugins`` (canonical names, in load order) and
+    ``plugin_path`` (the folders the module plugins were found in, which a worker started
+    elsewhere, e.g. by a Ray node, may lack)."""
     roots: list[str] = []
     for r in _LOADED.values():
         if r.root and r.root not in roots:

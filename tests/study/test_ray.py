@@ -1,10 +1,20 @@
+"""The Ray backend on the session's two-node cluster, started with the guide's own commands
+(``tests/conftest.py``'s ``ray_cluster``); the guide's study command runs a tiny study on it
+(budgets shrunk with ``--override``s, its ``/shared/`` folder a temporary one)."""
+
 import os
-import tempfile
+import shlex
 from pathlib import Path
 
 import pytest
 
+from tests.conftest import sh
+
 ray = pytest.importorskip("ray", reason="the ray extra is installed by scripts/setup.sh")
+
+def test_the_guide_starts_two_nodes(ray_cluster):
+    alive = [n for n in ray.nodes() if n["Alive"]]
+    assert len(alive) == 2
 
 
 def dies_once(item):
@@ -15,25 +25,12 @@ def dies_once(item):
     return {"x": item["x"] * 2}
 
 
-@pytest.fixture(scope="module")
-def local_ray():
-    tmp = tempfile.mkdtemp(prefix="vr-ray-", dir="/tmp")  # short: Ray's socket paths
-    old_home = os.environ.get("HOME")
-    os.environ["HOME"] = tmp  # Ray's auth token and settings stay in the test's folder
-    ray.init(num_cpus=2, _temp_dir=tmp, include_dashboard=False, log_to_driver=False,
-             _node_ip_address="127.0.0.1")
-    yield tmp
-    ray.shutdown()
-    if old_home is not None:
-        os.environ["HOME"] = old_home
-
-
-def test_ray_retries_a_task_whose_worker_died(local_ray):
+def test_ray_retries_a_task_whose_worker_died(ray_cluster):
     from visreward.study.backends import RayBackend
 
     events = []
     be = RayBackend(num_cpus=1, max_retries=2)
-    marker = str(Path(local_ray) / "marker")
+    marker = str(ray_cluster["home"] / "marker")
     items = [{"x": i, "marker": marker} for i in range(3)]
     be.run(dies_once, items, lambda kind, item, payload: events.append((kind, item["x"],
                                                                         payload)))
@@ -43,16 +40,14 @@ def test_ray_retries_a_task_whose_worker_died(local_ray):
     assert not [e for e in events if e[0] == "failed"]
 
 
-def test_study_on_ray_backend(local_ray, tmp_path):
-    import yaml
-
-    from visreward.study import load_config, run_study
-
-    from .conftest import TINY_OVERRIDES
-
-    ov = {k: yaml.safe_load(v) for k, _, v in (o.partition("=") for o in TINY_OVERRIDES)}
-    ov["rewards"] = ["dense", "visual-dense"]
-    cfg = load_config("quick", ov)
-    report = run_study(cfg, tmp_path / "s", backend="ray")
-    assert report.exists()
-    assert len(list((tmp_path / "s" / "runs").glob("**/result.json"))) == 2
+def test_the_guides_study_runs_on_the_cluster(ray_cluster, tiny_overrides, tmp_path):
+    """The guide's study command, its folder under ``tmp_path``, at a tiny budget on SB3 (so
+    that the runs pay no JAX compile), two rewards: a visual run and an oracle one."""
+    study = ray_cluster["commands"]["study"].replace("/shared/", f"{tmp_path}/")
+    extra = [*tiny_overrides, "--override", "engine=sb3",
+             "--override", "rewards=[dense, visual-dense]"]
+    out = sh(f"{study} {' '.join(shlex.quote(w) for w in extra)}", ray_cluster["env"], timeout=900)
+    folder = tmp_path / "quick"
+    assert (folder / "report.md").exists(), out
+    results = list((folder / "runs").glob("**/result.json"))
+    assert len(results) == 2, out

@@ -5,13 +5,13 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import queue
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any, Protocol
 
 from visreward.errors import ConfigError, SetupError
 
-Event = Callable[[str, dict[str, Any], Any], None]
+Event = Callable[[str, Any, Any], None]
 """on_event(kind, item, payload): kind is "running", "done" (payload: result) or
 "failed" (payload: the exception)."""
 
@@ -19,8 +19,8 @@ Event = Callable[[str, dict[str, Any], Any], None]
 class Backend(Protocol):
     def run(
         self,
-        fn: Callable[[dict[str, Any]], dict[str, Any]],
-        items: list[dict[str, Any]],
+        fn: Callable[[Any], dict[str, Any]],
+        items: Sequence[Any],
         on_event: Event,
     ) -> None: ...
 
@@ -91,7 +91,7 @@ def _init_worker(parent: int, started: Any, counter: Any = None, workers: int = 
 
 
 def _announce_and_run(
-    fn: Callable[[dict[str, Any]], dict[str, Any]], index: int, item: dict[str, Any]
+    fn: Callable[[Any], dict[str, Any]], index: int, item: Any
 ) -> dict[str, Any]:
     """Tell the parent that this item really started (a pool marks a future "running" as
     soon as it is queued for a worker, one ahead of the free workers), then run it."""
@@ -112,8 +112,8 @@ class LocalBackend:
 
     def run(
         self,
-        fn: Callable[[dict[str, Any]], dict[str, Any]],
-        items: list[dict[str, Any]],
+        fn: Callable[[Any], dict[str, Any]],
+        items: Sequence[Any],
         on_event: Event,
     ) -> None:
         if not items:
@@ -126,7 +126,7 @@ class LocalBackend:
             initializer=_init_worker,
             initargs=(os.getpid(), started, ctx.Value("i", 0), self.workers),
         ) as pool:
-            futures: dict[Future[dict[str, Any]], dict[str, Any]] = {
+            futures: dict[Future[dict[str, Any]], Any] = {
                 pool.submit(_announce_and_run, fn, i, it): it for i, it in enumerate(items)
             }
             pending = set(futures)
@@ -174,8 +174,8 @@ class RayBackend:
 
     def run(
         self,
-        fn: Callable[[dict[str, Any]], dict[str, Any]],
-        items: list[dict[str, Any]],
+        fn: Callable[[Any], dict[str, Any]],
+        items: Sequence[Any],
         on_event: Event,
     ) -> None:
         ray = self.ray

@@ -18,7 +18,6 @@ from visreward.agents.spec import RunSpec
 from visreward.errors import VisrewardError
 from visreward.io import ensure_dir, read_json, remove_leftovers, write_json_atomic
 from visreward.locks import FolderLock
-from visreward.plugins import for_workers
 from visreward.provenance import provenance
 from visreward.rewards import get_reward
 from visreward.study.backends import make_backend, threads_per_worker
@@ -26,6 +25,7 @@ from visreward.study.config import StudyConfig
 from visreward.study.eta import CostModel, format_left, time_left
 from visreward.study.store import Store
 from visreward.study.units import execute_run
+from visreward.study.work import RunItem, driver_plugins
 
 
 class StudyFailed(VisrewardError):
@@ -359,25 +359,23 @@ def _run_locked(cfg: StudyConfig, store: Store, be: Any, backend: str, workers: 
             f"agents: {len(todo)} to run ({prog.done} already done) on {backend} "
             f"with {workers} worker(s)"
         )
+    plugins, plugin_path = driver_plugins()  # each worker imports them first
     items = [
-        {
-            "spec": s.to_dict(),
-            "run_dir": str(store.run_dir(s.slug)),
-            "root": str(store.root),
-            "eval_episodes": cfg.eval_episodes,
-            "torch_threads": threads_per_worker(workers),
-            "digest": digests[s.slug],
+        RunItem(
+            spec=s.to_dict(), run_dir=str(store.run_dir(s.slug)), root=str(store.root),
+            eval_episodes=cfg.eval_episodes, threads=threads_per_worker(workers),
+            digest=digests[s.slug],
             # a refining run's positives and a demo run's transitions: the study's training
             # demos (not in its hash, so that moving the study folder leaves its runs done)
-            "demos": str(store.demos(s.task, "train")) if s.reads_demos else None,
-            **for_workers(),  # the worker imports the driver's plugins first
-        }
+            demos=str(store.demos(s.task, "train")) if s.reads_demos else None,
+            plugins=plugins, plugin_path=plugin_path,
+        )
         for s in todo
     ]
     failures: list[str] = []
 
-    def on_event(kind: str, item: dict[str, Any], payload: Any) -> None:
-        spec = RunSpec.from_dict(item["spec"])
+    def on_event(kind: str, item: RunItem, payload: Any) -> None:
+        spec = RunSpec.from_dict(item.spec)
         slug = spec.slug
         if kind == "running":
             prog.start(spec)

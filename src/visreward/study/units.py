@@ -7,9 +7,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-LOCK_WAIT_S = 24 * 3600.0
-"""How long a unit waits for its run folder's lock: a Ray retry on a node whose first
-attempt is still alive waits for it, then finds its result, instead of training beside it."""
+from visreward.study.work import RunItem
 
 
 def _locked(run_dir: Path, wait: float) -> Any:
@@ -24,32 +22,25 @@ def _locked(run_dir: Path, wait: float) -> Any:
     return FolderLock(run_dir, "run folder", wait=wait).acquire()
 
 
-def execute_run(item: dict[str, Any]) -> dict[str, Any]:
+def execute_run(item: RunItem) -> dict[str, Any]:
     """Train (resuming from any checkpoint), evaluate and write ``result.json`` last.
 
-    ``item``: ``spec`` (RunSpec dict), ``run_dir``, ``root``, ``eval_episodes``,
-    ``torch_threads``, ``digest``, ``plugins`` and ``plugin_path`` (the driver's plugins,
-    imported before anything else: :func:`visreward.plugins.for_workers`). The run folder
-    is locked for the whole unit. A run whose
-    ``result.json`` exists (and is sound) is returned as is, so no finished run is redone;
-    a damaged one (e.g. zero bytes after a power loss) is kept aside and the run resumed.
+    The worker first pins its threads and imports the driver's plugins
+    (:meth:`~visreward.study.work.WorkItem.start`). The run folder is locked for the whole
+    unit. A run whose ``result.json`` exists (and is sound) is returned as is, so no
+    finished run is redone; a damaged one (e.g. zero bytes after a power loss) is kept aside
+    and the run resumed.
     """
-    threads = int(item.get("torch_threads") or 1)
-    from visreward.agents.engines import pin_worker_threads
-
-    pin_worker_threads(threads)  # XLA's before JAX's first import, for runs on sbx
-    from visreward.plugins import load_for_item
-
-    load_for_item(item)
+    item.start()  # XLA's threads before JAX's first import, for runs on sbx
     from visreward.agents.evaluate import evaluate_run
     from visreward.agents.spec import RunSpec
     from visreward.agents.train import train_run
     from visreward.errors import StoreError
     from visreward.io import read_json, write_json_atomic
 
-    run_dir = Path(item["run_dir"])
-    spec = RunSpec.from_dict(item["spec"])
-    with _locked(run_dir, float(item.get("lock_wait", LOCK_WAIT_S))):
+    run_dir = Path(item.run_dir)
+    spec = RunSpec.from_dict(item.spec)
+    with _locked(run_dir, item.lock_wait):
         done = run_dir / "result.json"
         if done.exists():
             try:
@@ -58,12 +49,13 @@ def execute_run(item: dict[str, Any]) -> dict[str, Any]:
                 done.rename(run_dir / f"result.json.damaged-{time.strftime('%Y%m%d-%H%M%S')}")
         (run_dir / "failed.json").unlink(missing_ok=True)
         try:
-            train = train_run(spec, run_dir, resume=True, demos=item.get("demos"))
-            ev = evaluate_run(run_dir, int(item["eval_episodes"]), progress=False)
+            train = train_run(spec, run_dir, resume=True, demos=item.demos)
+            ev = evaluate_run(run_dir, item.eval_episodes, progress=False)
         except Exception as exc:
             from visreward.study.store import Store
 
-            Store(Path(item["root"])).record_failure(spec.slug, exc)
+            if item.root is not None:
+                Store(Path(item.root)).record_failure(spec.slug, exc)
             raise
         result = {
             "spec": spec.to_dict(),
@@ -73,7 +65,7 @@ def execute_run(item: dict[str, Any]) -> dict[str, Any]:
                      if k not in ("versions", "git_commit", "plugins")},
             "versions": ev["versions"],
             "plugins": ev.get("plugins", []),
-            "digest": item.get("digest", ""),
+            "digest": item.digest,
             "git_commit": ev["git_commit"],
         }
         write_json_atomic(done, result)

@@ -35,6 +35,7 @@ from visreward.errors import ConfigError, WorkFailed
 from visreward.io import ensure_dir
 from visreward.locks import FolderLock
 from visreward.provenance import provenance
+from visreward.study.work import TrialItem, driver_plugins
 from visreward.tasks import get_task
 from visreward.tune.report import write_outputs
 from visreward.tune.space import SearchSpace
@@ -204,22 +205,16 @@ def trial_dir(folder: Path, number: int) -> Path:
     return folder / "trials" / f"trial-{number:04d}"
 
 
-def run_trial(item: dict[str, Any]) -> dict[str, Any]:
+def run_trial(item: TrialItem) -> dict[str, Any]:
     """One trial, in a worker: ask the study for parameters, train a run folder with them
     (pruned by its curve), tell the study the outcome. Picklable for the backends."""
-    threads = int(item.get("threads") or 1)
-    from visreward.agents.engines import pin_worker_threads
-
-    pin_worker_threads(threads)
-    from visreward.plugins import load_for_item
-
-    load_for_item(item)  # the driver's plugins: a plugin task's trial needs them
+    item.start()  # the driver's plugins: a plugin task's trial needs them
     from visreward.agents.train import train_run
 
     optuna = optuna_module()
-    cfg = TuneConfig(**item["config"])
-    folder = Path(item["folder"])
-    study = _load_study(cfg, folder, int(item["sampler_seed"]))
+    cfg = TuneConfig(**item.config)
+    folder = Path(item.folder)
+    study = _load_study(cfg, folder, item.sampler_seed)
     trial = study.ask()
     space = cfg.search_space
     task = get_task(cfg.task, threshold=cfg.threshold)
@@ -238,8 +233,8 @@ def run_trial(item: dict[str, Any]) -> dict[str, Any]:
             trial.report(v, int(row["step"]))
             return not trial.should_prune()
 
-        result = train_run(spec, run_dir, torch_threads=threads, on_curve=on_curve,
-                           command=item.get("command"))
+        result = train_run(spec, run_dir, torch_threads=item.threads, on_curve=on_curve,
+                           command=item.argv)
         with (run_dir / "curve.csv").open() as f:
             rows = list(csv.DictReader(f))
         score = curve_score(rows, cfg.last_points, task.threshold, cfg.eval_episodes)
@@ -268,7 +263,6 @@ def tune(cfg: TuneConfig, out: str | Path, *, backend: str = "local", workers: i
     """Run (or resume) the tuning ``cfg`` in folder ``out``; write its outputs; return the
     summary. Trials of a killed tune that were running are recorded as failed and their
     parameters tried again first."""
-    from visreward.plugins import for_workers
     from visreward.study.backends import make_backend, threads_per_worker
 
     optuna_module()
@@ -301,13 +295,15 @@ def tune(cfg: TuneConfig, out: str | Path, *, backend: str = "local", workers: i
             f"{backend} x{workers}; folder {folder}")
         threads = threads_per_worker(workers) if backend == "local" else 1
         conf = {k: v for k, v in asdict(cfg).items() if k != "_space"}
-        items = [{"config": conf, "folder": str(folder), "threads": threads,
-                  "sampler_seed": cfg.seed * 100_003 + len(states) + i,
-                  "command": command, **for_workers()} for i in range(todo)]
+        argv = None if command is None else tuple(command)
+        plugins, plugin_path = driver_plugins()
+        items = [TrialItem(config=conf, folder=str(folder), threads=threads,
+                           sampler_seed=cfg.seed * 100_003 + len(states) + i, command=argv,
+                           plugins=plugins, plugin_path=plugin_path) for i in range(todo)]
         finished = [done]
         errors: list[str] = []
 
-        def on_event(kind: str, item: dict[str, Any], payload: Any) -> None:
+        def on_event(kind: str, item: TrialItem, payload: Any) -> None:
             if kind == "done":
                 finished[0] += payload["state"] != "failed"
                 if payload["state"] == "failed":

@@ -16,6 +16,7 @@ import numpy as np
 from visreward.agents.spec import RunSpec
 from visreward.errors import ConfigError
 from visreward.io import read_json, write_json_atomic, write_text_atomic
+from visreward.study.work import RunItem, driver_plugins
 from visreward.tune.report import best_trial, load_best
 from visreward.tune.storage import open_study
 
@@ -27,27 +28,21 @@ def run_folder(folder: Path, arm: str, seed: int) -> Path:
     return folder / "validation" / arm / f"seed{seed}"
 
 
-def _validate_one(item: dict[str, Any]) -> dict[str, Any]:
+def _validate_one(item: RunItem) -> dict[str, Any]:
     """Train (or resume) one run folder and evaluate it; picklable for the backends."""
-    threads = int(item.get("threads") or 1)
-    from visreward.agents.engines import pin_worker_threads
-
-    pin_worker_threads(threads)
-    from visreward.plugins import load_for_item
-
-    load_for_item(item)  # the driver's plugins: a plugin task's runs need them
+    item.start()  # the driver's plugins: a plugin task's runs need them
     from visreward.agents.evaluate import evaluate_run
     from visreward.agents.train import train_run
 
-    spec = RunSpec.from_dict(item["spec"])
-    run_dir = Path(item["run_dir"])
-    train = train_run(spec, run_dir, resume=True, torch_threads=threads,
-                      command=item.get("command"))
+    spec = RunSpec.from_dict(item.spec)
+    run_dir = Path(item.run_dir)
+    train = train_run(spec, run_dir, resume=True, torch_threads=item.threads,
+                      command=item.argv)
     done = run_dir / "eval.json"
     ev = read_json(done) if done.exists() else {}
-    if ev.get("episodes") != item["episodes"]:
-        ev = evaluate_run(run_dir, item["episodes"], progress=False)
-    return {"arm": item["arm"], "seed": spec.seed, "success_rate": ev["success_rate"],
+    if ev.get("episodes") != item.eval_episodes:
+        ev = evaluate_run(run_dir, item.eval_episodes, progress=False)
+    return {"arm": item.arm, "seed": spec.seed, "success_rate": ev["success_rate"],
             "mean_episode_length": ev["mean_episode_length"], "wall_s": train["wall_s"],
             "steps_per_s": train["steps_per_s"]}
 
@@ -58,7 +53,6 @@ def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
              command: list[str] | None = None, log: Any = print) -> dict[str, Any]:
     """Train the packaged and the tuned entry on ``seeds`` for ``steps`` (default: the
     tuning's), evaluate each on ``episodes`` test episodes, write the table."""
-    from visreward.plugins import for_workers
     from visreward.study.backends import make_backend, threads_per_worker
 
     folder = Path(folder)
@@ -81,6 +75,7 @@ def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
     be = make_backend(backend, workers, address)
     threads = threads_per_worker(workers) if backend == "local" else 1
     items = []
+    plugins, plugin_path = driver_plugins()
     for arm in ARMS:
         for seed in seeds:
             spec = RunSpec(task=cfg["task"], algo=cfg["algo"], reward=cfg["reward"], seed=seed,
@@ -89,21 +84,22 @@ def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
                            eval_every=every, eval_episodes=int(cfg["eval_episodes"]),
                            checkpoint_every=max(every, steps // 4),
                            threshold=cfg.get("threshold"), engine=cfg["engine"])
-            items.append({"spec": spec.to_dict(), "arm": arm, "episodes": episodes,
-                          "run_dir": str(run_folder(folder, arm, seed)),
-                          "threads": threads, "command": command, **for_workers()})
+            items.append(RunItem(spec=spec.to_dict(), arm=arm, eval_episodes=episodes,
+                                 run_dir=str(run_folder(folder, arm, seed)), threads=threads,
+                                 command=None if command is None else tuple(command),
+                                 plugins=plugins, plugin_path=plugin_path))
     log(f"tune: validating {cfg['algo']} on {cfg['task']}: packaged vs tuned, seeds "
         f"{seeds}, {steps} steps, {episodes} test episodes each ({len(items)} runs)")
     results: list[dict[str, Any]] = []
     failed: list[str] = []
 
-    def on_event(kind: str, item: dict[str, Any], payload: Any) -> None:
+    def on_event(kind: str, item: RunItem, payload: Any) -> None:
         if kind == "done":
             results.append(payload)
             log(f"tune: {payload['arm']} seed {payload['seed']}: success "
                 f"{payload['success_rate']:.2f} ({len(results)}/{len(items)})")
         elif kind == "failed":
-            failed.append(f"{item['run_dir']}: {type(payload).__name__}: {payload}")
+            failed.append(f"{item.run_dir}: {type(payload).__name__}: {payload}")
             log(f"tune: {failed[-1]}")
 
     be.run(_validate_one, items, on_event)
