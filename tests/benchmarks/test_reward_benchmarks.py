@@ -1,5 +1,6 @@
-"""The reward and refinement benchmarks run as the README shows them (tiny inputs: Pendulum
-demos, a tiny T-CNN, a TD3 policy of 300 steps), and print their tables."""
+"""The experiment scripts (experiments/) and the demonstration benchmark run as the docs
+show them (tiny inputs: Pendulum demos, a tiny T-CNN, a TD3 policy of 300 steps), and print
+their tables."""
 
 import os
 import subprocess
@@ -38,8 +39,11 @@ def inputs(tmp_path_factory):
 
 
 def _bench(script, *args):
+    """Run ``script`` of benchmarks/ or, failing that, of experiments/."""
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / script), *map(str, args)],
+    path = ROOT / "benchmarks" / script
+    path = path if path.exists() else ROOT / "experiments" / script
+    out = subprocess.run([sys.executable, str(path), *map(str, args)],
                          capture_output=True, text=True, env=env, timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
     return out.stdout

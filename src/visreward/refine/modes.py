@@ -32,7 +32,7 @@ class RefineSettings:
         window: the most recent visited steps that ``vice`` draws its negatives from.
 
     Mixup and label smoothing are off by default, chosen by measurement
-    (``benchmarks/refine_regularisers.py``, see the README): on Fetch both compress the
+    (``experiments/refine_regularisers.py``, see the README): on Fetch both compress the
     success logit, so that refining *raised* P on the policy's own frames, its negatives
     (0.026 to 0.123 over 4 rounds with both) and cut the reward's grading toward the goal
     (visual-logit's approach gain 0.549 to 0.134); without them P on those frames fell to

@@ -9,7 +9,7 @@ visibility (MuJoCo segmentation: the target is the nearest surface on at least o
 the task camera's, and how many states hide the target from *every* camera: a state hidden
 from some cameras but not all is a limit of one view, not of the scene.
 
-    .venv/bin/python benchmarks/fetch_views.py [--states 400] [--top 5]
+    .venv/bin/python experiments/fetch_views.py [--states 400] [--top 5]
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """A/B of task views: each view's classifier scored on the *same states*.
 
-    .venv/bin/python benchmarks/view_ab.py \
+    .venv/bin/python experiments/view_ab.py \
         --arm fetch-reach=runs/clf/fetch-reach-tcnn.pt \
         --arm fetch-reach-2v=runs/clf/fetch-reach-2v-tcnn.pt \
         --policy runs/fetch-sac-vice/checkpoints/step-000010000/model.zip --algo sac --engine sbx

@@ -1,6 +1,6 @@
 """How each visual reward grades frames by their distance to the goal.
 
-    .venv/bin/python benchmarks/reward_grading.py --task fetch-reach \
+    .venv/bin/python experiments/reward_grading.py --task fetch-reach \
         --classifier runs/clf/fetch-reach-tcnn.pt --episodes 20
 
 Records ``--episodes`` slow, noisy approaches (the scripted expert's action times a random

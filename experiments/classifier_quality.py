@@ -7,7 +7,7 @@ how many of them are within one threshold of the task's success boundary (e.g. P
 frame with D_P in (0, 2 cm) counted on the wrong side of 1 cm), where the picture differs from
 a frame across the boundary by a pixel or two.
 
-    .venv/bin/python benchmarks/classifier_quality.py [--task T ...] [--arch A ...] \
+    .venv/bin/python experiments/classifier_quality.py [--task T ...] [--arch A ...] \
         [--out studies/classifiers]
 
 It runs the study's own demo and classifier stages, so a study pointed at the same folder

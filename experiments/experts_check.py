@@ -7,7 +7,7 @@ e.g. Fetch's ``ReachableGoal``) and prints the success rate (``episode_success``
 length (``episode_length``: first step whose measure is below the threshold; the episode
 length when never), and the mean / median / p90 / max of the final-10-step measure.
 
-    MUJOCO_GL=egl .venv/bin/python benchmarks/experts_check.py --task pusher --episodes 100
+    MUJOCO_GL=egl .venv/bin/python experiments/experts_check.py --task pusher --episodes 100
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """A/B of the refinement's regularisers, offline, on one classifier and one policy's frames.
 
-    .venv/bin/python benchmarks/refine_regularisers.py --task fetch-reach \
+    .venv/bin/python experiments/refine_regularisers.py --task fetch-reach \
         --classifier C.pt --train-demos D.h5 --test-demos T.h5 \
         --policy RUN/checkpoints/step-000010000/model.zip --algo sac --engine sbx
 
@@ -11,7 +11,7 @@ each it prints what the refined classifier does on:
 
 * the test demos' success frames: mean P (a refinement must keep them successes);
 * the policy's frames: mean P, and the share of its failure frames with P >= 0.5;
-* slow, noisy expert approaches (benchmarks/reward_grading.py): Spearman's rho of P with
+* slow, noisy expert approaches (experiments/reward_grading.py): Spearman's rho of P with
   -distance on their failure frames, and the *approach gain* of each success-head reward:
   its mean within 2 thresholds of the goal minus its mean at 8 to 16 thresholds. A reward
   with no gain teaches no approach, however right its 0/1 decisions are.

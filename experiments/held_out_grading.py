@@ -1,6 +1,6 @@
 """How a classifier's outputs grade held-out frames by their distance to the goal.
 
-    .venv/bin/python benchmarks/held_out_grading.py --classifier C.pt --data held.h5
+    .venv/bin/python experiments/held_out_grading.py --classifier C.pt --data held.h5
 
 ``--data``: recorded episodes the classifier was not trained on, with the simulator's
 measures (e.g. ``visreward demos collect --task fetch-reach-goal --seed 2000 --episodes 1
