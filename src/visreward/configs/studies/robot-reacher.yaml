@@ -19,7 +19,8 @@
 # oracle did not reach 80% on Reacher in configs/studies/robot.yaml's budget).
 #
 # Seeds 1-3: the Reacher tuning used seed 0. Budget 10k steps: the A/B run of this recipe
-# reached 100% of its curve's 10 episodes at 5k.
+# reached 100% of its curve's 10 episodes at 5k. Cost, measured on the 2 cores with 2
+# workers: see docs/results/robot/reacher/README.md (42 min with tests beside it).
 name: robot-reacher
 tasks: [reacher]
 algorithms: [sac]
