@@ -8,6 +8,7 @@ import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from visreward.errors import ConfigError, VisrewardError
 
@@ -358,21 +359,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    from visreward import __version__
-
-    p = argparse.ArgumentParser(prog="visreward", description=__doc__)
-    p.add_argument("--version", action="version", version=f"visreward {__version__}")
-    p.add_argument(
-        "--plugin",
-        action="append",
-        default=[],
-        metavar="MODULE",
-        help="import a module (name, module:function or .py path) that registers tasks of "
-        "your own, before the command; repeatable (also: VISREWARD_PLUGINS=a,b)",
-    )
-    sub = p.add_subparsers(dest="command", required=True)
-
+def _add_tasks_and_demos(sub: Any) -> Any:
+    """``tasks`` and ``demos collect / show / info``; the ``demos`` group's subparsers."""
     s = sub.add_parser("tasks", help="list the registered tasks")
     s.set_defaults(func=_cmd_tasks)
 
@@ -410,6 +398,11 @@ def build_parser() -> argparse.ArgumentParser:
     inf = dsub.add_parser("info", help="print a dataset's metadata")
     inf.add_argument("path")
     inf.set_defaults(func=_cmd_demos_info)
+    return dsub
+
+
+def _add_demos_labels(dsub: Any) -> None:
+    """``demos import / label / relabel``: recordings and a person's labels."""
     im = dsub.add_parser(
         "import", help="turn your own videos or frame folders into a dataset (docs/own_robot.md)"
     )
@@ -440,6 +433,10 @@ def build_parser() -> argparse.ArgumentParser:
         "only when --out names it)",
     )
     rl.set_defaults(func=_cmd_demos_relabel)
+
+
+def _add_train(sub: Any) -> None:
+    """``train``: one agent."""
     t = sub.add_parser("train", help="train one agent (task x algorithm x reward x seed)")
     t.add_argument("--task", required=True)
     t.add_argument("--algo", required=True, help="ddpg, td3, sac or ppo")
@@ -483,6 +480,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("set", nargs="*", metavar="key=value", help="hyperparameter overrides")
     t.set_defaults(func=_cmd_train)
 
+
+def _add_tune(sub: Any) -> None:
+    """``tune``: a hyperparameter search, its validation and its table."""
     tu = sub.add_parser("tune", help="search one task x algorithm x reward's hyperparameters "
                         "(Optuna: TPE, pruned by the learning curve)")
     tu.add_argument("--show", metavar="DIR", default=None,
@@ -527,6 +527,9 @@ def build_parser() -> argparse.ArgumentParser:
     tu.add_argument("--out", default=None, help="tuning folder (default: tunes/TASK-ALGO-REWARD)")
     tu.set_defaults(func=_cmd_tune)
 
+
+def _add_evaluate_and_classifier(sub: Any) -> None:
+    """``evaluate`` and ``classifier train / evaluate``."""
     e = sub.add_parser("evaluate", help="evaluate a trained run on seeded test episodes")
     e.add_argument("run_dir")
     e.add_argument("--episodes", type=_positive_int, default=1000)
@@ -553,6 +556,9 @@ def build_parser() -> argparse.ArgumentParser:
     ce.add_argument("--demos", required=True)
     ce.set_defaults(func=_cmd_classifier_evaluate)
 
+
+def _add_study(sub: Any) -> None:
+    """``study run / status / report``."""
     st = sub.add_parser("study", help="run a grid of runs and report it like the paper")
     ssub = st.add_subparsers(dest="study_command", required=True)
     sr = ssub.add_parser("run", help="run (or resume) a study")
@@ -582,6 +588,29 @@ def build_parser() -> argparse.ArgumentParser:
     sp = ssub.add_parser("report", help="write report.md from a study's stored results")
     sp.add_argument("dir")
     sp.set_defaults(func=_cmd_study_report)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from visreward import __version__
+
+    p = argparse.ArgumentParser(prog="visreward", description=__doc__)
+    p.add_argument("--version", action="version", version=f"visreward {__version__}")
+    p.add_argument(
+        "--plugin",
+        action="append",
+        default=[],
+        metavar="MODULE",
+        help="import a module (name, module:function or .py path) that registers tasks of "
+        "your own, before the command; repeatable (also: VISREWARD_PLUGINS=a,b)",
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+
+    dsub = _add_tasks_and_demos(sub)
+    _add_demos_labels(dsub)
+    _add_train(sub)
+    _add_tune(sub)
+    _add_evaluate_and_classifier(sub)
+    _add_study(sub)
     return p
 
 

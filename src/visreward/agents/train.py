@@ -157,6 +157,94 @@ def _check_folder(spec: RunSpec, out: Path, resume: bool) -> dict[str, Any] | No
     return None
 
 
+def _write_config(out: Path, spec: RunSpec, params: dict[str, Any], command: list[str] | None,
+                  refining: RefinementSetup | None, learner_demos: LearnerDemos | None) -> None:
+    """``config.json``: the spec, the resolved hyperparameters, the command, what the run
+    read (refinement and learner demonstrations) and the provenance."""
+    record: dict[str, Any] = {}
+    if refining is not None:
+        record["refine"] = {"demos": refining.demos_path, "demos_sha256": refining.demos_sha256,
+                            "settings": refining.clf.settings.to_dict()}
+    if learner_demos is not None:
+        record["learner_demos"] = learner_demos.record()
+    write_json_atomic(out / "config.json", {"spec": spec.to_dict(), "hyperparams": params,
+                                            "command": command or sys.argv, **record,
+                                            **provenance()})
+
+
+def _refinement_callback(spec: RunSpec, refining: RefinementSetup | None, out: Path,
+                         reward_scale: float,
+                         learner_demos: LearnerDemos | None) -> RefinementCallback | None:
+    """The callback that refines the classifier between rounds; a demonstration run's
+    demonstration rewards follow each refined version."""
+    if refining is None:
+        return None
+    rounds = max(1, spec.steps // spec.refine_every)
+    refiner = RefinementCallback(refining.clf, spec.refine, spec.refine_every, refining.demos,
+                                 get_reward(spec.reward), out, labeller=OracleLabeller(),
+                                 queries=spec.queries if spec.refine == "query" else 0,
+                                 rounds_planned=rounds, seed=spec.seed, log=warn,
+                                 reward_scale=reward_scale)
+    scorer = None if learner_demos is None else learner_demos.scorer
+    if scorer is not None:
+        def rescore() -> None:
+            rb: Any = refiner.model.replay_buffer  # type: ignore[attr-defined]
+            rb.set_demo_rewards(scorer.rewards())
+
+        refiner.after_round = rescore
+    return refiner
+
+
+def _model(spec: RunSpec, out: Path, params: dict[str, Any], venv: Any, resume: bool,
+           verbose: int, refiner: RefinementCallback | None,
+           learner_demos: LearnerDemos | None) -> tuple[Any, int, float]:
+    """``(model, start_steps, prior_wall_s)``: resumed from the newest sound checkpoint
+    (its curve and health rows past it dropped), else built afresh."""
+    cls = model_class(spec.algo, spec.engine, params)
+
+    def load(ref: CheckpointRef) -> Any:
+        m = cls.load(ref.model, env=venv, device="cpu")
+        if isinstance(m, OffPolicyAlgorithm) and ref.buffer.exists():
+            m.load_replay_buffer(ref.buffer)
+        if learner_demos is not None and not getattr(m.replay_buffer, "demo_size", 0):
+            raise ValueError("its replay buffer holds no demonstration transitions")
+        if refiner is not None:  # its classifier version and stored embeddings
+            if not (ref.path / "refine_state.npz").exists():
+                raise ValueError("it lacks the refinement's state (refine_state.npz)")
+            refiner.read_state(ref.path)
+        return m
+
+    loaded = load_latest(out / "checkpoints", load, log=warn) if resume else None
+    if loaded is not None:
+        model, state = loaded
+        start_steps = int(model.num_timesteps)
+        for name in ("curve.csv", "health.csv"):
+            truncate_csv(out / name, start_steps)
+        return model, start_steps, float(state.get("wall_s", 0.0))
+    model = build_model(
+        spec.algo, venv, params, spec.seed, str(out / "tb"), verbose, spec.engine,
+        extra=None if learner_demos is None else buffer_kwargs(spec.demo_ratio),
+    )
+    if learner_demos is not None:
+        attach_demos(model, learner_demos.transitions, learner_demos.rewards)
+    for name in ("curve.csv", "health.csv"):
+        (out / name).unlink(missing_ok=True)
+    return model, 0, 0.0
+
+
+def _health_callback(spec: RunSpec, out: Path, classifier: FrameClassifier | None,
+                     refiner: RefinementCallback | None) -> RewardHealth | None:
+    """A visual run's visual-vs-oracle decisions per interval (``health.csv``)."""
+    if not get_reward(spec.reward).visual:
+        return None
+    assert classifier is not None
+    fields: tuple[str, ...] = () if refiner is None else REFINE_FIELDS
+    extra = None if refiner is None else (lambda: {k: refiner.stats[k] for k in REFINE_FIELDS})
+    return RewardHealth(out / "health.csv", spec.eval_every, threshold=classifier.threshold,
+                        extra=extra, extra_fields=fields,
+                        progress=get_reward(spec.reward).head == "progress")
+
+
 def _train_locked(
     spec: RunSpec,
     out: Path,
@@ -178,76 +266,15 @@ def _train_locked(
     if resume:  # what a kill mid-write left (the folder is locked: no writer is in flight)
         for p in remove_leftovers(out):
             warn(f"removed {p}, left half-written by an interrupted run")
-    record: dict[str, Any] = {}
-    if refining is not None:
-        record["refine"] = {"demos": refining.demos_path, "demos_sha256": refining.demos_sha256,
-                            "settings": refining.clf.settings.to_dict()}
-    if learner_demos is not None:
-        record["learner_demos"] = learner_demos.record()
-    write_json_atomic(
-        out / "config.json",
-        {
-            "spec": spec.to_dict(),
-            "hyperparams": params,
-            "command": command or sys.argv,
-            **record,
-            **provenance(),
-        },
-    )
-
+    _write_config(out, spec, params, command, refining, learner_demos)
     n = int(n_envs or params.get("n_envs", 1))
     reward_scale = float(params.get("reward_scale", 1))
     # subproc: each env steps and renders in its own process (the classifier stays here)
     venv = make_vec_env(spec, n, classifier, subprocess=params.get("vec_env") == "subproc",
                         reward_scale=reward_scale)
-    cls = model_class(spec.algo, spec.engine, params)
-
-    refiner = None
-    if refining is not None:
-        rounds = max(1, spec.steps // spec.refine_every)
-        refiner = RefinementCallback(refining.clf, spec.refine, spec.refine_every, refining.demos,
-                          get_reward(spec.reward), out, labeller=OracleLabeller(),
-                          queries=spec.queries if spec.refine == "query" else 0,
-                          rounds_planned=rounds, seed=spec.seed, log=warn,
-                          reward_scale=reward_scale)
-        scorer = None if learner_demos is None else learner_demos.scorer
-        if scorer is not None:  # the demonstrations' rewards follow the refined classifier
-            def rescore() -> None:
-                rb: Any = refiner.model.replay_buffer  # type: ignore[attr-defined]
-                rb.set_demo_rewards(scorer.rewards())
-
-            refiner.after_round = rescore
-
-    def load(ref: CheckpointRef) -> Any:
-        m = cls.load(ref.model, env=venv, device="cpu")
-        if isinstance(m, OffPolicyAlgorithm) and ref.buffer.exists():
-            m.load_replay_buffer(ref.buffer)
-        if learner_demos is not None and not getattr(m.replay_buffer, "demo_size", 0):
-            raise ValueError("its replay buffer holds no demonstration transitions")
-        if refiner is not None:  # its classifier version and stored embeddings
-            if not (ref.path / "refine_state.npz").exists():
-                raise ValueError("it lacks the refinement's state (refine_state.npz)")
-            refiner.read_state(ref.path)
-        return m
-
-    loaded = load_latest(ckpt, load, log=warn) if resume else None
-    start_steps, prior_wall = 0, 0.0
-    if loaded is not None:
-        model, state = loaded
-        start_steps = int(model.num_timesteps)
-        prior_wall = float(state.get("wall_s", 0.0))
-        for name in ("curve.csv", "health.csv"):
-            truncate_csv(out / name, start_steps)
-    else:
-        model = build_model(
-            spec.algo, venv, params, spec.seed, str(out / "tb"), verbose, spec.engine,
-            extra=None if learner_demos is None else buffer_kwargs(spec.demo_ratio),
-        )
-        if learner_demos is not None:
-            attach_demos(model, learner_demos.transitions, learner_demos.rewards)
-        for name in ("curve.csv", "health.csv"):
-            (out / name).unlink(missing_ok=True)
-
+    refiner = _refinement_callback(spec, refining, out, reward_scale, learner_demos)
+    model, start_steps, prior_wall = _model(spec, out, params, venv, resume, verbose, refiner,
+                                            learner_demos)
     eval_env = env_factory(spec, render=False)()
     seeds = [CURVE_SEED + i for i in range(spec.eval_episodes)]
     curve = LearningCurve(out / "curve.csv", eval_env, task, spec.eval_every, seeds, prior_wall,
@@ -261,25 +288,14 @@ def _train_locked(
     callbacks: list[Any] = [curve, Checkpoint(ckpt, spec.checkpoint_every, extra, write_files)]
     if refiner is not None:
         callbacks.insert(0, refiner)  # stores each step's embedding before anything else
-    if get_reward(spec.reward).visual:
-        assert classifier is not None
-        fields: tuple[str, ...] = () if refiner is None else REFINE_FIELDS
-        health_extra = (None if refiner is None else
-                        (lambda: {k: refiner.stats[k] for k in REFINE_FIELDS}))
-        callbacks.append(
-            RewardHealth(out / "health.csv", spec.eval_every, threshold=classifier.threshold,
-                         extra=health_extra, extra_fields=fields,
-                         progress=get_reward(spec.reward).head == "progress")
-        )
+    health = _health_callback(spec, out, classifier, refiner)
+    if health is not None:
+        callbacks.append(health)
     remaining = spec.steps - start_steps
     if remaining > 0:
-        model.learn(
-            total_timesteps=remaining,
-            callback=CallbackList(callbacks),
-            reset_num_timesteps=start_steps == 0,
-            tb_log_name="run",
-            progress_bar=verbose > 0,
-        )
+        model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
+                    reset_num_timesteps=start_steps == 0, tb_log_name="run",
+                    progress_bar=verbose > 0)
     wall = prior_wall + time.perf_counter() - t0
     if curve.last_step != model.num_timesteps and remaining > 0 and not curve.stopped:
         curve.num_timesteps = model.num_timesteps
@@ -292,12 +308,20 @@ def _train_locked(
         model.save(tmp)
     venv.close()
     eval_env.close()
+    return _finish(spec, out, model, start_steps, wall, time.perf_counter() - t0, n, curve,
+                   refiner)
+
+
+def _finish(spec: RunSpec, out: Path, model: Any, start_steps: int, wall: float,
+            session_s: float, n: int, curve: LearningCurve,
+            refiner: RefinementCallback | None) -> dict[str, Any]:
+    """``train.json``, written last: wall time, steps/s, health, time to skill."""
     trained = int(model.num_timesteps)
     result = {
         "slug": spec.slug,
         "steps": trained,
         "wall_s": round(wall, 2),
-        "steps_per_s": round((trained - start_steps) / max(time.perf_counter() - t0, 1e-9), 2),
+        "steps_per_s": round((trained - start_steps) / max(session_s, 1e-9), 2),
         "resumed_from": start_steps,
         "n_envs": n,
         "torch_threads": torch.get_num_threads(),
