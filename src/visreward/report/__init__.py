@@ -328,6 +328,71 @@ def _downstream_section(df: pd.DataFrame, primary: str) -> list[str]:
     return [*lines, ""]
 
 
+def _with_columns(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with the columns that older ``results.csv`` files lack, at their defaults."""
+    if "reward_arch" not in df:
+        df["reward_arch"] = ""
+    df["reward_arch"] = df.reward_arch.fillna("").astype(str)
+    if "refine" not in df:  # a results.csv written before refinement existed
+        df["refine"] = "off"
+    df["refine"] = df.refine.fillna("off").astype(str)
+    if "labels_used" not in df:
+        df["labels_used"] = 0
+    for col in ("demo_ratio", "skill_step", "skill_wall_s"):
+        if col not in df:
+            df[col] = 0.0 if col == "demo_ratio" else float("nan")
+    df["demo_ratio"] = df.demo_ratio.fillna(0.0).astype(float)
+    if "slug" not in df:  # a results.csv written before it had the column
+        from visreward.agents.spec import run_slug
+
+        df["slug"] = [run_slug(r.task, r.algo, r.reward, r.seed, tag=r.reward_arch,
+                               refine=r.refine, demo_ratio=r.demo_ratio)
+                      for r in df.itertuples(index=False)]
+    return df
+
+
+def _curves_section(root: Path, df: pd.DataFrame, primary: str, visual: Any) -> list[str]:
+    if plot_curves(root, root / "curves.png", df) is None:
+        return []
+    return [
+        "## Table 3: learning curves (oracle success rate)",
+        "",
+        "![learning curves](curves.png)",
+        "",
+        "Mean over seeds, band from the lowest to the highest seed; visual runs rewarded "
+        f"by `{primary}`." if visual.any() else "Mean over seeds, band from the lowest to "
+        "the highest seed.",
+        "",
+    ]
+
+
+def _tables_4_and_5(root: Path, df: pd.DataFrame, primary: str, visual: Any) -> list[str]:
+    """Tables 4 and 5 (Markdown here, LaTeX under ``tables/``) and the timing warning."""
+    lines: list[str] = []
+    if visual.any():
+        lines += [f"Tables 4 and 5 and the statistics use the visual runs rewarded by "
+                  f"`{primary}`; the others appear in the CNN vs T-CNN section.", ""]
+    h4, r4 = table4(df)
+    lines += ["## Table 4: success rate and mean episode length (mean ± std over seeds)", "",
+              markdown(h4, r4)]
+    write_text_atomic(root / "tables" / "table4.tex", latex(h4, r4, "Performance of DRL agents"))
+    h5, r5 = table5(df)
+    lines += ["## Table 5: training and test times, oracle vs visual", "", markdown(h5, r5)]
+    spread = timing_spread(df)
+    if spread:
+        lines += [
+            "**Timing warning.** Runs of the same cost per step trained at speeds more "
+            "than 1.5x apart, so other jobs shared the machine and these wall times (and "
+            "their ratios) are not a measurement of the reward's cost; "
+            "`benchmarks/throughput.py` measures it side by side:",
+            "",
+            *[f"- {line}" for line in spread],
+            "",
+        ]
+    write_text_atomic(root / "tables" / "table5.tex", latex(h5, r5, "Training and test times"))
+    return lines
+
+
 def write_report(root: str | Path) -> Path:
     """Write ``report.md``, ``tables/*.tex`` and ``curves.png`` under the study folder."""
     from visreward.report.table2 import table2_markdown
@@ -350,78 +415,18 @@ def write_report(root: str | Path) -> Path:
     ]
     clf = classifier_table(root)
     if clf:
-        lines += [
-            "## Table 2: success classifiers on the test demonstrations",
-            "",
-            table2_markdown(clf),
-        ]
-    if "reward_arch" not in df:
-        df["reward_arch"] = ""
-    df["reward_arch"] = df.reward_arch.fillna("").astype(str)
-    if "refine" not in df:  # a results.csv written before refinement existed
-        df["refine"] = "off"
-    df["refine"] = df.refine.fillna("off").astype(str)
-    if "labels_used" not in df:
-        df["labels_used"] = 0
-    for col in ("demo_ratio", "skill_step", "skill_wall_s"):  # older results.csv files
-        if col not in df:
-            df[col] = 0.0 if col == "demo_ratio" else float("nan")
-    df["demo_ratio"] = df.demo_ratio.fillna(0.0).astype(float)
-    if "slug" not in df:  # a results.csv written before it had the column
-        from visreward.agents.spec import run_slug
-
-        df["slug"] = [run_slug(r.task, r.algo, r.reward, r.seed, tag=r.reward_arch,
-                               refine=r.refine, demo_ratio=r.demo_ratio)
-                      for r in df.itertuples(index=False)]
-    df = study_order(df, meta.get("config", {}))
+        lines += ["## Table 2: success classifiers on the test demonstrations", "",
+                  table2_markdown(clf)]
+    df = study_order(_with_columns(df), meta.get("config", {}))
     primary = primary_arch(df, meta.get("config", {}))
     everything = df
     # the paper's system; refinement and demonstrations in the learner have their sections
     df = df[(df.refine == "off") & (df.demo_ratio == 0)]
     visual = visual_mask(df.reward)
     df = df[~visual | (df.reward_arch == primary) | (df.reward_arch == "")]
-    curves = plot_curves(root, root / "curves.png", df)
-    if curves is not None:
-        lines += [
-            "## Table 3: learning curves (oracle success rate)",
-            "",
-            "![learning curves](curves.png)",
-            "",
-            "Mean over seeds, band from the lowest to the highest seed; visual runs rewarded "
-            f"by `{primary}`." if visual.any() else "Mean over seeds, band from the lowest to "
-            "the highest seed.",
-            "",
-        ]
+    lines += _curves_section(root, df, primary, visual)
     if len(df):
-        if visual.any():
-            lines += [
-                f"Tables 4 and 5 and the statistics use the visual runs rewarded by "
-                f"`{primary}`; the others appear in the CNN vs T-CNN section.",
-                "",
-            ]
-        h4, r4 = table4(df)
-        lines += [
-            "## Table 4: success rate and mean episode length (mean ± std over seeds)",
-            "",
-            markdown(h4, r4),
-        ]
-        write_text_atomic(
-            root / "tables" / "table4.tex", latex(h4, r4, "Performance of DRL agents")
-        )
-        h5, r5 = table5(df)
-        lines += ["## Table 5: training and test times, oracle vs visual", "", markdown(h5, r5)]
-        spread = timing_spread(df)
-        if spread:
-            lines += [
-                "**Timing warning.** Runs of the same cost per step trained at speeds more "
-                "than 1.5x apart, so other jobs shared the machine and these wall times (and "
-                "their ratios) are not a measurement of the reward's cost; "
-                "`benchmarks/throughput.py` measures it side by side:",
-                "",
-                *[f"- {line}" for line in spread],
-                "",
-            ]
-        write_text_atomic(root / "tables" / "table5.tex", latex(h5, r5, "Training and test times"))
+        lines += _tables_4_and_5(root, df, primary, visual)
         lines += _stats_section(df) + _health_section(everything) + _differences(df)
         paper_demos = everything[everything.demo_ratio == 0]
         lines += _downstream_section(paper_demos[paper_demos.refine == "off"], primary)
