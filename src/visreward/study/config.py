@@ -171,12 +171,20 @@ def _check_plugins(plugins: Any) -> list[str]:
 
 
 def _check(c: StudyConfig) -> list[str]:
+    errors: list[str] = _check_plugins(c.plugins)  # first: they may register tasks
+    return (errors + _check_grid(c) + _check_budgets(c) + _check_training(c)
+            + _check_refinement(c) + _check_demo_axis(c.demo_ratio, c.demo_kinds)
+            + _check_demo_rewards(c))
+
+
+def _check_grid(c: StudyConfig) -> list[str]:
+    """The name and the grid's axes: tasks, algorithms, rewards, classifiers, seeds."""
     from visreward.agents.algos import ALGORITHMS
     from visreward.classifiers import ARCHITECTURES
     from visreward.rewards import REWARDS
     from visreward.tasks import TASKS
 
-    errors: list[str] = _check_plugins(c.plugins)  # first: they may register tasks
+    errors: list[str] = []
     if not isinstance(c.name, str) or not c.name or c.name.startswith(".") or not set(
         c.name
     ) <= NAME_CHARS:
@@ -196,6 +204,12 @@ def _check(c: StudyConfig) -> list[str]:
             errors.append(f"seeds must be integers >= 0, got {list(seeds)!r}")
         if len(set(seeds)) != len(seeds):
             errors.append(f"seeds must not repeat (each seed is one run), got {list(seeds)!r}")
+    return errors
+
+
+def _check_budgets(c: StudyConfig) -> list[str]:
+    """Steps per task, episode counts, intervals and workers."""
+    errors: list[str] = []
     if not isinstance(c.steps, dict):
         errors.append(f"steps must map task -> steps, got {c.steps!r}")
     else:
@@ -214,8 +228,15 @@ def _check(c: StudyConfig) -> list[str]:
         v = getattr(c, key)
         if not _is_int(v) or v < 0:
             errors.append(f"{key} must be an integer >= 0, got {v!r}")
+    return errors
+
+
+def _check_training(c: StudyConfig) -> list[str]:
+    """The engine and hyperparameter overrides, the backend and its resources, the reward
+    classifiers and their training options."""
     from visreward.agents.engines import ENGINES
 
+    errors: list[str] = []
     if c.engine not in ENGINES:
         errors.append(f"engine: {UnknownNameError(ENGINES.kind, str(c.engine), ENGINES)}")
     else:
@@ -234,8 +255,16 @@ def _check(c: StudyConfig) -> list[str]:
                 )
     if not isinstance(c.classifier_train, dict):
         errors.append(f"classifier_train must be a mapping, got {c.classifier_train!r}")
-    from visreward.refine import REFINE_MODES
+    res = c.resources
+    if not isinstance(res, dict) or set(res) - {"num_cpus", "num_gpus"}:
+        errors.append(f"resources takes num_cpus and num_gpus, got {res!r}")
+    return errors
 
+
+def _check_refinement(c: StudyConfig) -> list[str]:
+    from visreward.refine import REFINE_MODES, RefineSettings
+
+    errors: list[str] = []
     if not isinstance(c.refine, (list, tuple)) or not c.refine:
         errors.append(f"refine must be a non-empty list of modes, got {c.refine!r}")
     else:
@@ -248,21 +277,21 @@ def _check(c: StudyConfig) -> list[str]:
         errors.append(f"refine_every must be a positive integer, got {c.refine_every!r}")
     if not _is_int(c.queries) or c.queries < 0:
         errors.append(f"queries must be an integer >= 0, got {c.queries!r}")
-    from visreward.refine import RefineSettings
-
     try:
         RefineSettings.from_options(c.refine_options)
     except ConfigError as exc:
         errors.append(str(exc))
-    errors += _check_demo_axis(c.demo_ratio, c.demo_kinds)
-    if c.demo_rewards is not None:
-        errors += _names("demo_rewards", c.demo_rewards, REWARDS)
-        errors += [f"demo_rewards: {r!r} is not one of rewards {list(c.rewards)}"
-                   for r in c.demo_rewards if r in REWARDS and r not in c.rewards]
-    res = c.resources
-    if not isinstance(res, dict) or set(res) - {"num_cpus", "num_gpus"}:
-        errors.append(f"resources takes num_cpus and num_gpus, got {res!r}")
     return errors
+
+
+def _check_demo_rewards(c: StudyConfig) -> list[str]:
+    from visreward.rewards import REWARDS
+
+    if c.demo_rewards is None:
+        return []
+    return _names("demo_rewards", c.demo_rewards, REWARDS) + [
+        f"demo_rewards: {r!r} is not one of rewards {list(c.rewards)}"
+        for r in c.demo_rewards if r in REWARDS and r not in c.rewards]
 
 
 def _check_demo_axis(ratios: Any, kinds: Any) -> list[str]:

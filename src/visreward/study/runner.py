@@ -317,33 +317,23 @@ def run_study(
         return _run_locked(cfg, store, be, backend, workers)
 
 
-def _run_locked(cfg: StudyConfig, store: Store, be: Any, backend: str, workers: int) -> Path:
-    # what a killed driver left half-written; each run folder has a lock of its own, and its
-    # unit clears it (a Ray worker of the dead driver may still be writing there)
+def _start(cfg: StudyConfig, store: Store, backend: str, workers: int) -> None:
+    """Clear what a killed driver left half-written and record the study (``study.json``).
+    Each run folder has a lock of its own, and its unit clears it (a Ray worker of the dead
+    driver may still be writing there)."""
     for p in remove_leftovers(store.root, skip=("runs",)):
         _log(f"removed {p}, left half-written by an interrupted study run")
-    write_json_atomic(
-        store.root / "study.json",
-        {
-            "config": cfg.to_dict(),
-            "command": sys.argv,
-            "backend": backend,
-            "workers": workers,
-            **provenance(),
-        },
-    )
+    write_json_atomic(store.root / "study.json", {"config": cfg.to_dict(), "command": sys.argv,
+                                                  "backend": backend, "workers": workers,
+                                                  **provenance()})
     _log(
         f"{cfg.name}: {len(cfg.tasks)} tasks x {len(cfg.algorithms)} algorithms x "
         f"{len(cfg.rewards)} rewards x {len(cfg.seeds)} seeds -> {store.root}"
     )
-    stage_demos(cfg, store)
-    stage_classifiers(cfg, store)
 
-    planned = plan(cfg, store)
-    specs = [s for s, _, _ in planned]
-    states = {s.slug: st for s, st, _ in planned}
-    digests = {s.slug: d for s, _, d in planned}
-    todo = [s for s in specs if states[s.slug] != "done"]
+
+def _set_aside_outdated(store: Store, todo: list[RunSpec], states: dict[str, str]) -> None:
+    """Keep the folders of stale runs, and the results of runs to extend, aside."""
     stamp = time.strftime("%Y%m%d-%H%M%S")
     for s in todo:
         if states[s.slug] == "stale":
@@ -352,15 +342,12 @@ def _run_locked(cfg: StudyConfig, store: Store, be: Any, backend: str, workers: 
         elif states[s.slug] == "extend":
             dest = store.keep_result_aside(s.slug, stamp)
             _log(f"{s.slug}: finished at fewer steps; continuing it (old result in {dest})")
-    model = CostModel(cfg.eval_episodes, _results(store, ((s, states[s.slug]) for s in specs)))
-    prog = Progress(len(specs), len(specs) - len(todo), workers, model, todo)
-    if todo:
-        _log(
-            f"agents: {len(todo)} to run ({prog.done} already done) on {backend} "
-            f"with {workers} worker(s)"
-        )
+
+
+def _items(cfg: StudyConfig, store: Store, todo: list[RunSpec], digests: dict[str, str],
+           workers: int) -> list[RunItem]:
     plugins, plugin_path = driver_plugins()  # each worker imports them first
-    items = [
+    return [
         RunItem(
             spec=s.to_dict(), run_dir=str(store.run_dir(s.slug)), root=str(store.root),
             eval_episodes=cfg.eval_episodes, threads=threads_per_worker(workers),
@@ -372,6 +359,25 @@ def _run_locked(cfg: StudyConfig, store: Store, be: Any, backend: str, workers: 
         )
         for s in todo
     ]
+
+
+def _run_locked(cfg: StudyConfig, store: Store, be: Any, backend: str, workers: int) -> Path:
+    _start(cfg, store, backend, workers)
+    stage_demos(cfg, store)
+    stage_classifiers(cfg, store)
+    planned = plan(cfg, store)
+    specs = [s for s, _, _ in planned]
+    states = {s.slug: st for s, st, _ in planned}
+    digests = {s.slug: d for s, _, d in planned}
+    todo = [s for s in specs if states[s.slug] != "done"]
+    _set_aside_outdated(store, todo, states)
+    model = CostModel(cfg.eval_episodes, _results(store, ((s, states[s.slug]) for s in specs)))
+    prog = Progress(len(specs), len(specs) - len(todo), workers, model, todo)
+    if todo:
+        _log(
+            f"agents: {len(todo)} to run ({prog.done} already done) on {backend} "
+            f"with {workers} worker(s)"
+        )
     failures: list[str] = []
 
     def on_event(kind: str, item: RunItem, payload: Any) -> None:
@@ -394,8 +400,8 @@ def _run_locked(cfg: StudyConfig, store: Store, be: Any, backend: str, workers: 
                 store.record_failure(slug, payload)
             _log(f"FAILED {slug}: {payload} | {prog.line()}")
 
-    if items:
-        be.run(execute_run, items, on_event)
+    if todo:
+        be.run(execute_run, _items(cfg, store, todo, digests, workers), on_event)
 
     from visreward.report import gather_results, write_report
 
