@@ -221,6 +221,99 @@ def _outside_band(ds: DemoDataset, kinds: tuple[str, ...] | None, success: np.nd
     return ~near
 
 
+def _training_frames(train: DemoDataset, cfg: TrainConfig, arch_name: str,
+                     arch_cfg: ArchConfig) -> tuple[FrameSet, FrameSet, int]:
+    """``(training frames, validation frames, frames ignored by the band)``, split by
+    episode, with the progress targets ``cfg`` asks for; clear errors for a wrong frame
+    size or too few frames, a warning for a lopsided share of successes."""
+    s = arch_cfg.image_size
+    if train.image_shape != (s, s, 3):
+        raise DatasetError(f"architecture {arch_name!r} takes ({s}, {s}, 3) frames, the "
+                           f"dataset has {train.image_shape}")
+    fs = train.frame_set(cfg.kinds)
+    if cfg.progress_target != "time":
+        fs = dataclasses.replace(fs, progress=progress_targets(fs, cfg.progress_target))
+    ignored = 0
+    if cfg.ignore_band:
+        keep = _outside_band(train, cfg.kinds, fs.success, cfg.ignore_band)
+        ignored = int((~keep).sum())
+        fs = fs.subset(keep)
+    tr_mask, va_mask = split_by_episode(fs.episode, fs.success, cfg.val_fraction, cfg.seed)
+    tr, va = fs.subset(tr_mask), fs.subset(va_mask)
+    if len(tr) < 2:
+        raise DatasetError(f"only {len(tr)} training frame(s) after the validation split")
+    pos_rate = float(tr.success.mean())
+    if pos_rate < 0.05 or pos_rate > 0.95:
+        warnings.warn(f"{pos_rate:.1%} of the training frames are successes; consider "
+                      "pos_weight='balanced'", RuntimeWarning, stacklevel=3)
+    return tr, va, ignored
+
+
+def _epoch(model: nn.Module, opt: torch.optim.Optimizer, tr: FrameSet, cfg: TrainConfig,
+           pw: torch.Tensor | None, rng: np.random.Generator, gen: torch.Generator,
+           start: float) -> tuple[dict[str, float], bool]:
+    """One pass over the training frames: ``(its mean losses, whether the time limit
+    stopped it)``."""
+    model.train()
+    sums, n_seen, timed_out = np.zeros(3), 0, False
+    for frames, success, progress in Batches(tr, cfg.batch_size, shuffle=True, rng=rng):
+        if cfg.augment:
+            frames = augment_batch(frames, gen, pad=cfg.augment_shift)
+        loss, bce, mse = _loss(model, frames, success, progress, cfg, pw)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        sums += np.array([loss.item(), bce, mse]) * len(frames)
+        n_seen += len(frames)
+        if cfg.max_minutes and time.perf_counter() - start > cfg.max_minutes * 60:
+            timed_out = True
+            break
+    n = max(n_seen, 1)
+    return {"train_loss": sums[0] / n, "train_bce": sums[1] / n, "train_mse": sums[2] / n}, \
+        timed_out
+
+
+def _fit(model: nn.Module, tr: FrameSet, va: FrameSet, cfg: TrainConfig,
+         pw: torch.Tensor | None, desc: str, history: TrainHistory) -> None:
+    """Train ``model`` epoch by epoch, recording each in ``history``, and leave it at its
+    best validation epoch (early stopping by ``patience``, a time limit by
+    ``max_minutes``)."""
+    start = time.perf_counter()
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    rng = np.random.default_rng(cfg.seed)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    best_state, best_bce, stale = copy.deepcopy(model.state_dict()), math.inf, 0
+    bar = tqdm(range(1, cfg.epochs + 1), desc=desc, disable=not cfg.progress_bar, leave=False)
+    for epoch in bar:
+        losses, timed_out = _epoch(model, opt, tr, cfg, pw, rng, gen, start)
+        rec = {"epoch": float(epoch), **losses}
+        if cfg.precise_bn:
+            _recompute_bn_stats(model, tr, cfg.batch_size)
+        if len(va):
+            rec.update(_validate(model, va, cfg.batch_size))
+        rec["seconds"] = time.perf_counter() - start
+        history.records.append(rec)
+        bar.set_postfix({k.replace("val_", "v_"): f"{rec[k]:.3f}" for k in
+                         ("train_loss", "val_bce", "val_accuracy", "val_f1") if k in rec})
+        score = rec.get("val_bce", -float(epoch))  # no validation: keep the last epoch
+        if score < best_bce - (cfg.min_delta if len(va) else 0.0):
+            best_bce, best_state, stale = score, copy.deepcopy(model.state_dict()), 0
+            history.best_epoch = epoch
+        else:
+            stale += 1
+        if timed_out:
+            history.stop_reason = f"time limit of {cfg.max_minutes} min"
+            break
+        if cfg.patience and stale >= cfg.patience:
+            history.stop_reason = f"no better validation BCE in {cfg.patience} epochs"
+            break
+    else:
+        history.stop_reason = f"all {cfg.epochs} epochs"
+    bar.close()
+    model.load_state_dict(best_state)
+    model.eval()
+
+
 def train_classifier(train: DemoDataset, arch: str | ArchConfig = "tcnn", *,
                      config: TrainConfig | None = None,
                      **overrides: Any) -> tuple[SuccessClassifier, TrainHistory]:
@@ -242,26 +335,7 @@ def train_classifier(train: DemoDataset, arch: str | ArchConfig = "tcnn", *,
     except TypeError as exc:
         raise ConfigError(f"bad training option: {exc}") from None
     arch_name, arch_cfg = resolve_arch(arch)
-    s = arch_cfg.image_size
-    if train.image_shape != (s, s, 3):
-        raise DatasetError(f"architecture {arch_name!r} takes ({s}, {s}, 3) frames, the "
-                           f"dataset has {train.image_shape}")
-    fs = train.frame_set(cfg.kinds)
-    if cfg.progress_target != "time":
-        fs = dataclasses.replace(fs, progress=progress_targets(fs, cfg.progress_target))
-    ignored = 0
-    if cfg.ignore_band:
-        keep = _outside_band(train, cfg.kinds, fs.success, cfg.ignore_band)
-        ignored = int((~keep).sum())
-        fs = fs.subset(keep)
-    tr_mask, va_mask = split_by_episode(fs.episode, fs.success, cfg.val_fraction, cfg.seed)
-    tr, va = fs.subset(tr_mask), fs.subset(va_mask)
-    if len(tr) < 2:
-        raise DatasetError(f"only {len(tr)} training frame(s) after the validation split")
-    pos_rate = float(tr.success.mean())
-    if pos_rate < 0.05 or pos_rate > 0.95:
-        warnings.warn(f"{pos_rate:.1%} of the training frames are successes; consider "
-                      "pos_weight='balanced'", RuntimeWarning, stacklevel=2)
+    tr, va, ignored = _training_frames(train, cfg, arch_name, arch_cfg)
     pw: torch.Tensor | None = None
     if cfg.pos_weight is not None:
         w = class_balance_weight(tr.success) if cfg.pos_weight == "balanced" else cfg.pos_weight
@@ -270,54 +344,7 @@ def train_classifier(train: DemoDataset, arch: str | ArchConfig = "tcnn", *,
     start = time.perf_counter()
     with _seeded(cfg.seed, cfg.num_threads):
         model = build_model(arch_cfg)  # contiguous: faster than channels_last to train here
-        opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
-        rng = np.random.default_rng(cfg.seed)
-        gen = torch.Generator().manual_seed(cfg.seed)
-        best_state, best_bce, stale = copy.deepcopy(model.state_dict()), math.inf, 0
-        bar = tqdm(range(1, cfg.epochs + 1), desc=f"{train.task_name}/{arch_name}",
-                   disable=not cfg.progress_bar, leave=False)
-        for epoch in bar:
-            model.train()
-            sums, n_seen, timed_out = np.zeros(3), 0, False
-            for frames, success, progress in Batches(tr, cfg.batch_size, shuffle=True, rng=rng):
-                if cfg.augment:
-                    frames = augment_batch(frames, gen, pad=cfg.augment_shift)
-                loss, bce, mse = _loss(model, frames, success, progress, cfg, pw)
-                opt.zero_grad(set_to_none=True)
-                loss.backward()
-                opt.step()
-                sums += np.array([loss.item(), bce, mse]) * len(frames)
-                n_seen += len(frames)
-                if cfg.max_minutes and time.perf_counter() - start > cfg.max_minutes * 60:
-                    timed_out = True
-                    break
-            rec = {"epoch": float(epoch), "train_loss": sums[0] / max(n_seen, 1),
-                   "train_bce": sums[1] / max(n_seen, 1), "train_mse": sums[2] / max(n_seen, 1)}
-            if cfg.precise_bn:
-                _recompute_bn_stats(model, tr, cfg.batch_size)
-            if len(va):
-                rec.update(_validate(model, va, cfg.batch_size))
-            rec["seconds"] = time.perf_counter() - start
-            history.records.append(rec)
-            bar.set_postfix({k.replace("val_", "v_"): f"{rec[k]:.3f}" for k in
-                             ("train_loss", "val_bce", "val_accuracy", "val_f1") if k in rec})
-            score = rec.get("val_bce", -float(epoch))  # no validation: keep the last epoch
-            if score < best_bce - (cfg.min_delta if len(va) else 0.0):
-                best_bce, best_state, stale = score, copy.deepcopy(model.state_dict()), 0
-                history.best_epoch = epoch
-            else:
-                stale += 1
-            if timed_out:
-                history.stop_reason = f"time limit of {cfg.max_minutes} min"
-                break
-            if cfg.patience and stale >= cfg.patience:
-                history.stop_reason = f"no better validation BCE in {cfg.patience} epochs"
-                break
-        else:
-            history.stop_reason = f"all {cfg.epochs} epochs"
-        bar.close()
-        model.load_state_dict(best_state)
-        model.eval()
+        _fit(model, tr, va, cfg, pw, f"{train.task_name}/{arch_name}", history)
     history.seconds = time.perf_counter() - start
     best = history.records[history.best_epoch - 1] if history.best_epoch else {}
     metrics = {k: v for k, v in best.items() if k.startswith("val_")}
