@@ -1,14 +1,15 @@
 """The README and the user docs cannot drift from the code: every ``visreward`` command in
 the ```bash blocks of README.md, then docs/guide.md, then docs/own_robot.md runs here, in
-that order, through the installed entry point, at tiny budgets. (```console, ```sh and
-indented blocks are not run: the results pages' records of full-budget runs use them.)
+that order, at tiny budgets: the first through the installed entry point, the rest through
+the CLI in this process. (```console, ```sh and indented blocks are not run: the results
+pages' records of full-budget runs use them.)
 
 The commands share one working folder and make one list, so a later command finds what an
 earlier one wrote, on the same page or an earlier one (demos -> classifier -> agent ->
 evaluation, the ``quick`` study's classifier that the agent examples read, the README's
 tuning that the guide's ``tune --show`` reads). Only budgets are rewritten (steps, episodes,
-epochs, evaluation and checkpoint intervals, network and batch sizes); every other word runs
-as the page has it.
+epochs, evaluation and checkpoint intervals, network and batch sizes, and a study's engine:
+its tiny runs train on SB3); every other word runs as the page has it.
 """
 
 from __future__ import annotations
@@ -113,8 +114,8 @@ def _add_key_values(args: list[str], items: dict[str, Any], flags: set[str]) -> 
 
 def _study_overrides(config: str, cwd: Path) -> list[str]:
     """``--override``s that shrink the study ``config`` (a preset or a YAML file) to a few
-    seconds per run while keeping its grid and its reward classifiers (whose checkpoints the
-    README's ``train --classifier studies/...`` reads)."""
+    seconds per run, on SB3, while keeping its grid and its reward classifiers (whose
+    checkpoints the README's ``train --classifier studies/...`` reads)."""
     from visreward.study import load_config
 
     path = cwd / config
@@ -130,6 +131,7 @@ def _study_overrides(config: str, cwd: Path) -> list[str]:
         "demos_random": min(cfg.demos_random, 1), "demos_noisy": min(cfg.demos_noisy, 1),
         "classifier_train": {**cfg.classifier_train, "epochs": 1},
         "overrides": algo_overrides,
+        "engine": "sb3",  # tiny runs pay no JAX import or compile (quick.yaml says sbx)
     }
     current = cfg.to_dict()
     out: list[str] = []
@@ -269,31 +271,65 @@ def test_parser_and_rewriting(tmp_path: Path) -> None:
     assert tiny(cmds[1], tmp_path) == cmds[1]
 
 
-@pytest.mark.parametrize("i", range(len(COMMANDS)),
-                         ids=[_id(i, c) for i, c in enumerate(COMMANDS)])
-def test_readme_command(i: int, workdir: Path) -> None:
+def _in_process(args: list[str], cwd: Path) -> tuple[int, str, str]:
+    """``visreward ARGS`` through :func:`visreward.cli.main` in this process, from ``cwd``,
+    with the environment and torch's thread count put back afterwards."""
+    import contextlib
+    import io
+
+    import torch
+
+    from visreward.cli import main
+
+    env, threads, here = dict(os.environ), torch.get_num_threads(), Path.cwd()
+    out, err = io.StringIO(), io.StringIO()
+    try:
+        os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(args)
+            except SystemExit as exc:  # argparse's errors
+                code = exc.code if isinstance(exc.code, int) else 2
+    finally:
+        os.chdir(here)
+        os.environ.clear()
+        os.environ.update(env)
+        torch.set_num_threads(threads)
+    return code, out.getvalue(), err.getvalue()
+
+
+def _subprocess(args: list[str], cwd: Path) -> tuple[int, str, str]:
+    """``visreward ARGS`` through the installed entry point, as a user types it."""
     exe = Path(sys.executable).parent / "visreward"
     if not exe.exists():
         pytest.fail(f"no installed entry point at {exe}; run `pip install -e .`")
-    readme_cmd = "visreward " + shlex.join(COMMANDS[i])
-    args = tiny(COMMANDS[i], workdir)
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     env.setdefault("MUJOCO_GL", "egl")
-    t0 = time.perf_counter()
     try:
-        proc = subprocess.run([str(exe), *args], cwd=workdir, env=env, capture_output=True,
+        proc = subprocess.run([str(exe), *args], cwd=cwd, env=env, capture_output=True,
                               text=True, timeout=TIMEOUT_S)
     except subprocess.TimeoutExpired as exc:
-        FAILED.append(readme_cmd)
-        pytest.fail(f"README command timed out after {TIMEOUT_S} s: {readme_cmd}\n"
-                    f"ran: {shlex.join(args)}\nstderr tail:\n{str(exc.stderr)[-TAIL:]}")
+        return 124, "", f"timed out after {TIMEOUT_S} s\n{str(exc.stderr)[-TAIL:]}"
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+@pytest.mark.parametrize("i", range(len(COMMANDS)),
+                         ids=[_id(i, c) for i, c in enumerate(COMMANDS)])
+def test_readme_command(i: int, workdir: Path) -> None:
+    """The first command runs through the installed ``visreward`` entry point, the rest
+    through the CLI's ``main`` in this process (a subprocess would prove nothing more, and
+    each would pay the imports again)."""
+    readme_cmd = "visreward " + shlex.join(COMMANDS[i])
+    args = tiny(COMMANDS[i], workdir)
+    t0 = time.perf_counter()
+    code, stdout, stderr = (_subprocess if i == 0 else _in_process)(args, workdir)
     print(f"{readme_cmd}\nran as: visreward {shlex.join(args)}\n"
-          f"rc {proc.returncode} in {time.perf_counter() - t0:.1f} s")
-    if proc.returncode != 0:
+          f"rc {code} in {time.perf_counter() - t0:.1f} s")
+    if code != 0:
         earlier = f"\nearlier README commands that failed: {FAILED}" if FAILED else ""
         FAILED.append(readme_cmd)
         pytest.fail(
-            f"README command failed (rc {proc.returncode}): {readme_cmd}\n"
+            f"README command failed (rc {code}): {readme_cmd}\n"
             f"ran as (tiny budgets, cwd {workdir}): visreward {shlex.join(args)}{earlier}\n"
-            f"--- stdout tail ---\n{proc.stdout[-TAIL:]}\n"
-            f"--- stderr tail ---\n{proc.stderr[-TAIL:]}", pytrace=False)
+            f"--- stdout tail ---\n{stdout[-TAIL:]}\n"
+            f"--- stderr tail ---\n{stderr[-TAIL:]}", pytrace=False)

@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 
 TINY_OVERRIDES = [
+    "engine=sb3",  # tiny runs on SB3: no JAX import or compile per run (quick.yaml says sbx)
     "steps={pendulum: 200}", "eval_episodes=2", "curve_every=100", "curve_episodes=1",
     "checkpoint_every=100", "demos_train=2", "demos_test=2", "classifiers=[fast]",
     "reward_classifiers=[fast]", "classifier_train={epochs: 1, progress_bar: false}",

@@ -4,7 +4,7 @@ Episodes are driven as :func:`visreward.demos.collect.record_episode` drives the
 reset, ``expert.reset(env.unwrapped, default_rng(seed))``, the action space seeded for the
 random policy) but in ``Task.make_env(render=False)`` envs, so nothing is rendered.
 
-Floors measured with ``benchmarks/experts_check.py`` (seeds 0..49): pendulum, reacher and
+Floors measured with ``experiments/experts_check.py`` (seeds 0..49): pendulum, reacher and
 fetch-reach succeed in 100 % of episodes, pusher in 52 % (its seed 0 never reaches the
 object; seeds 1 and 2 succeed), so pusher is held to the distance it removes instead.
 """
