@@ -16,7 +16,8 @@ import yaml
 
 from visreward.errors import ConfigError, UnknownNameError
 
-PRESETS = ("quick", "reduced", "paper", "robot", "robot-fetch", "robot-reacher")
+PRESETS = ("quick", "reduced", "paper", "robot", "robot-fetch", "robot-reacher",
+           "robot-reacher-close")
 BACKENDS = ("local", "ray")
 
 

@@ -154,6 +154,13 @@ REACHER_GOAL_CAMERA = CameraSpec(
     track="target",
 )
 
+# The same, from 0.2 m (about 9.6 px per cm): at Reacher's 1 cm threshold the classifier
+# through REACHER_CAMERA (3.1 px per cm) calls 12-15% of a policy's visited states wrongly
+# where the fingertip hovers near the threshold; through this view it agreed with the
+# oracle on 98% (docs/results/robot/reacher-close/README.md).
+REACHER_CLOSE_CAMERA = dataclasses.replace(REACHER_GOAL_CAMERA, distance=0.2,
+                                           name="reacher-close")
+
 BUILTIN_TASKS: tuple[Task, ...] = (
     Task(
         name="pendulum",
@@ -210,6 +217,9 @@ BUILTIN_TASKS += (
                         hyperparams_task="fetch-reach"),
     # Reacher through REACHER_GOAL_CAMERA, the target drawn through the arm (beyond the paper)
     dataclasses.replace(_REACHER, name="reacher-goal", camera=REACHER_GOAL_CAMERA,
+                        xray=True, hyperparams_task="reacher"),
+    # ...and from half the distance, twice the pixels per cm (beyond the paper)
+    dataclasses.replace(_REACHER, name="reacher-close", camera=REACHER_CLOSE_CAMERA,
                         xray=True, hyperparams_task="reacher"),
     # the same through FETCH_GOAL_VIEWS: two views that follow the goal (beyond the paper)
     dataclasses.replace(_FETCH, name="fetch-reach-goal", camera=FETCH_GOAL_VIEWS,
