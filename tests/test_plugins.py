@@ -176,6 +176,7 @@ def test_example_study_on_two_local_workers(local_study):
     assert "2 done" in ok(status)
 
 
+@pytest.mark.e2e  # on the session's Ray cluster, which the e2e tier starts
 def test_example_study_on_ray(local_study, ray_cluster, tmp_path):
     """The same study on the session's Ray cluster, whose nodes were started without the
     CLI's PYTHONPATH or plugins, as a real cluster's would be; its demos and classifier are

@@ -26,6 +26,8 @@ from typing import Any
 
 import pytest
 
+pytestmark = pytest.mark.e2e  # the second tier of scripts/test.sh
+
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 PAGES = (README, ROOT / "docs" / "guide.md", ROOT / "docs" / "own_robot.md")  # run in order

@@ -18,6 +18,8 @@ from visreward.tasks import get_task
 
 from ..agents.test_agents import TINY
 
+pytestmark = pytest.mark.e2e  # the second tier of scripts/test.sh
+
 ROOT = Path(__file__).resolve().parents[2]
 TINY_ARCH = ArchConfig(kind="tcnn", widths=(4, 8), pathway_widths=(8,), head_width=8)
 

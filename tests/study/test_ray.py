@@ -10,6 +10,8 @@ import pytest
 
 from tests.conftest import sh
 
+pytestmark = pytest.mark.e2e  # the second tier of scripts/test.sh
+
 ray = pytest.importorskip("ray", reason="the ray extra is installed by scripts/setup.sh")
 
 def test_the_guide_starts_two_nodes(ray_cluster):
