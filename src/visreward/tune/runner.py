@@ -257,6 +257,29 @@ def run_trial(item: TrialItem) -> dict[str, Any]:
             "wall_s": round(time.perf_counter() - t0, 1)}
 
 
+def _open_tuning(cfg: TuneConfig, folder: Path, command: list[str] | None, log: Any) -> Any:
+    """The folder's Optuna study: created and recorded (config, command, provenance; the
+    packaged entry queued first) or, when it exists, refused unless it is this tuning."""
+    study = _load_study(cfg, folder, cfg.seed, create=True)
+    stored, ident = study.user_attrs.get("config"), cfg.identity()
+    if stored is None:
+        study.set_user_attr("config", ident)
+        study.set_user_attr("command", command or sys.argv)
+        study.set_user_attr("provenance", provenance())
+        if cfg.packaged_first and not study.get_trials(deepcopy=False):
+            first = cfg.search_space.packaged(cfg.task)
+            study.enqueue_trial(first, user_attrs={"packaged": True})
+            log(f"tune: trial 0 is the packaged entry ({', '.join(sorted(first))}"
+                f"{'; the rest sampled' if len(first) < len(cfg.search_space.dims) else ''})")
+    elif stored != ident:
+        diff = sorted(k for k in set(stored) | set(ident) if stored.get(k) != ident.get(k))
+        raise ConfigError(f"tuning folder {str(folder)!r} holds another tuning (it differs "
+                          f"in {', '.join(diff)}); resume it with the same options or "
+                          f"choose another --out")
+    study.set_user_attr("trials", cfg.trials)
+    return study
+
+
 def tune(cfg: TuneConfig, out: str | Path, *, backend: str = "local", workers: int = 1,
          address: str | None = None, command: list[str] | None = None,
          log: Any = print) -> dict[str, Any]:
@@ -269,23 +292,7 @@ def tune(cfg: TuneConfig, out: str | Path, *, backend: str = "local", workers: i
     folder = ensure_dir(out, "tuning folder")
     be = make_backend(backend, workers, address)
     with FolderLock(folder, "tuning folder"):
-        study = _load_study(cfg, folder, cfg.seed, create=True)
-        stored, ident = study.user_attrs.get("config"), cfg.identity()
-        if stored is None:
-            study.set_user_attr("config", ident)
-            study.set_user_attr("command", command or sys.argv)
-            study.set_user_attr("provenance", provenance())
-            if cfg.packaged_first and not study.get_trials(deepcopy=False):
-                first = cfg.search_space.packaged(cfg.task)
-                study.enqueue_trial(first, user_attrs={"packaged": True})
-                log(f"tune: trial 0 is the packaged entry ({', '.join(sorted(first))}"
-                    f"{'; the rest sampled' if len(first) < len(cfg.search_space.dims) else ''})")
-        elif stored != ident:
-            diff = sorted(k for k in set(stored) | set(ident) if stored.get(k) != ident.get(k))
-            raise ConfigError(f"tuning folder {str(folder)!r} holds another tuning (it differs "
-                              f"in {', '.join(diff)}); resume it with the same options or "
-                              f"choose another --out")
-        study.set_user_attr("trials", cfg.trials)
+        study = _open_tuning(cfg, folder, command, log)
         _recover_killed(study, log)
         states = [t.state.name for t in study.get_trials(deepcopy=False)]
         done = sum(s in ("COMPLETE", "PRUNED") for s in states)

@@ -47,6 +47,45 @@ def _validate_one(item: RunItem) -> dict[str, Any]:
             "steps_per_s": train["steps_per_s"]}
 
 
+def _items(cfg: dict[str, Any], tuned: dict[str, Any], seeds: list[int], steps: int,
+           every: int, episodes: int, folder: Path, threads: int,
+           command: list[str] | None) -> list[RunItem]:
+    """One run per arm (packaged, tuned) and seed."""
+    items = []
+    plugins, plugin_path = driver_plugins()
+    for arm in ARMS:
+        for seed in seeds:
+            spec = RunSpec(task=cfg["task"], algo=cfg["algo"], reward=cfg["reward"], seed=seed,
+                           steps=steps, classifier=cfg.get("classifier"),
+                           overrides=dict(tuned) if arm == "tuned" else {},
+                           eval_every=every, eval_episodes=int(cfg["eval_episodes"]),
+                           checkpoint_every=max(every, steps // 4),
+                           threshold=cfg.get("threshold"), engine=cfg["engine"])
+            items.append(RunItem(spec=spec.to_dict(), arm=arm, eval_episodes=episodes,
+                                 run_dir=str(run_folder(folder, arm, seed)), threads=threads,
+                                 command=None if command is None else tuple(command),
+                                 plugins=plugins, plugin_path=plugin_path))
+    return items
+
+
+def _summary(cfg: dict[str, Any], folder: Path, seeds: list[int], steps: int, episodes: int,
+             win: Any, best: Any, tuned: dict[str, Any],
+             results: list[dict[str, Any]]) -> dict[str, Any]:
+    # the packaged entry as it was when this validation trained (the YAML may adopt the
+    # tuned one later, after which a new validation would compare it with itself)
+    packaged = read_json(run_folder(folder, "packaged", seeds[0]) / "config.json")["hyperparams"]
+    summary = {"task": cfg["task"], "algo": cfg["algo"], "reward": cfg["reward"],
+               "engine": cfg["engine"], "steps": steps, "episodes": episodes,
+               "seeds": seeds, "tuned_trial": win.number, "tuned_entry": best,
+               "packaged_hyperparams": packaged, "tuned_hyperparams": tuned, "runs": sorted(
+                   results, key=lambda r: (ARMS.index(r["arm"]), r["seed"]))}
+    for arm in ARMS:
+        rates = [r["success_rate"] for r in results if r["arm"] == arm]
+        summary[arm] = {"mean_success": float(np.mean(rates)), "min_success": min(rates),
+                        "max_success": max(rates)}
+    return summary
+
+
 def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
              episodes: int = 100, workers: int = 1, backend: str = "local",
              address: str | None = None, eval_every: int | None = None,
@@ -62,8 +101,7 @@ def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
     # the best trial's resolved hyperparameters, whole: best.yaml holds what differs from the
     # file's default (a task block), which as overrides would keep the packaged task keys
     win = best_trial(study)  # not None: load_best found its best.yaml
-    tuned = read_json(folder / win.user_attrs["run_dir"] / "config.json")[
-        "hyperparams"]
+    tuned = read_json(folder / win.user_attrs["run_dir"] / "config.json")["hyperparams"]
     used = int(cfg["seed"])
     if not seeds:
         raise ConfigError("--seeds needs at least one seed")
@@ -74,20 +112,7 @@ def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
     every = eval_every or cfg.get("eval_every") or max(1, steps // 10)
     be = make_backend(backend, workers, address)
     threads = threads_per_worker(workers) if backend == "local" else 1
-    items = []
-    plugins, plugin_path = driver_plugins()
-    for arm in ARMS:
-        for seed in seeds:
-            spec = RunSpec(task=cfg["task"], algo=cfg["algo"], reward=cfg["reward"], seed=seed,
-                           steps=steps, classifier=cfg.get("classifier"),
-                           overrides=dict(tuned) if arm == "tuned" else {},
-                           eval_every=every, eval_episodes=int(cfg["eval_episodes"]),
-                           checkpoint_every=max(every, steps // 4),
-                           threshold=cfg.get("threshold"), engine=cfg["engine"])
-            items.append(RunItem(spec=spec.to_dict(), arm=arm, eval_episodes=episodes,
-                                 run_dir=str(run_folder(folder, arm, seed)), threads=threads,
-                                 command=None if command is None else tuple(command),
-                                 plugins=plugins, plugin_path=plugin_path))
+    items = _items(cfg, tuned, seeds, steps, every, episodes, folder, threads, command)
     log(f"tune: validating {cfg['algo']} on {cfg['task']}: packaged vs tuned, seeds "
         f"{seeds}, {steps} steps, {episodes} test episodes each ({len(items)} runs)")
     results: list[dict[str, Any]] = []
@@ -106,19 +131,7 @@ def validate(folder: str | Path, seeds: list[int], steps: int | None = None,
     if failed:
         raise ConfigError(f"{len(failed)} validation run(s) failed (run the same command to "
                           f"resume): {'; '.join(failed)}")
-    # the packaged entry as it was when this validation trained (the YAML may adopt the
-    # tuned one later, after which a new validation would compare it with itself)
-    packaged = json.loads((run_folder(folder, "packaged", seeds[0]) / "config.json")
-                          .read_text())["hyperparams"]
-    summary = {"task": cfg["task"], "algo": cfg["algo"], "reward": cfg["reward"],
-               "engine": cfg["engine"], "steps": steps, "episodes": episodes,
-               "seeds": seeds, "tuned_trial": win.number, "tuned_entry": best,
-               "packaged_hyperparams": packaged, "tuned_hyperparams": tuned, "runs": sorted(
-                   results, key=lambda r: (ARMS.index(r["arm"]), r["seed"]))}
-    for arm in ARMS:
-        rates = [r["success_rate"] for r in results if r["arm"] == arm]
-        summary[arm] = {"mean_success": float(np.mean(rates)), "min_success": min(rates),
-                        "max_success": max(rates)}
+    summary = _summary(cfg, folder, seeds, steps, episodes, win, best, tuned, results)
     write_json_atomic(folder / "validation.json", summary)
     write_text_atomic(folder / "validation.md", table(summary, command))
     return summary
