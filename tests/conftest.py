@@ -50,13 +50,18 @@ def ray_cluster():
     sh(cmds["head"], env)
     try:
         sh(cmds["node"].replace("HEAD", "127.0.0.1"), env)
-        old_home = os.environ["HOME"]
+        old_home = os.environ.get("HOME")
         os.environ["HOME"] = home
-        ray.init(address="auto", log_to_driver=False)
-        address = ray.get_runtime_context().gcs_address
-        yield {"env": env, "commands": cmds, "home": Path(home), "address": address}
-        ray.shutdown()
-        os.environ["HOME"] = old_home
+        try:
+            ray.init(address="auto", log_to_driver=False)
+            address = ray.get_runtime_context().gcs_address
+            yield {"env": env, "commands": cmds, "home": Path(home), "address": address}
+            ray.shutdown()
+        finally:
+            if old_home is None:
+                os.environ.pop("HOME", None)
+            else:
+                os.environ["HOME"] = old_home
     finally:
         sh(cmds["stop"], env)
 

@@ -359,8 +359,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_tasks_and_demos(sub: Any) -> Any:
-    """``tasks`` and ``demos collect / show / info``; the ``demos`` group's subparsers."""
+def _add_tasks_and_demos(sub: Any) -> None:
+    """``tasks`` and ``demos collect / show / info / import / label / relabel``."""
     s = sub.add_parser("tasks", help="list the registered tasks")
     s.set_defaults(func=_cmd_tasks)
 
@@ -398,7 +398,7 @@ def _add_tasks_and_demos(sub: Any) -> Any:
     inf = dsub.add_parser("info", help="print a dataset's metadata")
     inf.add_argument("path")
     inf.set_defaults(func=_cmd_demos_info)
-    return dsub
+    _add_demos_labels(dsub)
 
 
 def _add_demos_labels(dsub: Any) -> None:
@@ -605,8 +605,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = p.add_subparsers(dest="command", required=True)
 
-    dsub = _add_tasks_and_demos(sub)
-    _add_demos_labels(dsub)
+    _add_tasks_and_demos(sub)
     _add_train(sub)
     _add_tune(sub)
     _add_evaluate_and_classifier(sub)

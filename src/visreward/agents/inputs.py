@@ -84,7 +84,7 @@ def prepare_learner_demos(spec: RunSpec, classifier: FrameClassifier | None = No
     tr = demo_transitions(ds, kinds)
     if tr.dropped_first:
         warn(f"{tr.dropped_first} demonstration episode(s) in {path!r} were recorded before "
-              f"the reset observation was stored: their first step is left out")
+             f"the reset observation was stored: their first step is left out")
     reward = get_reward(spec.reward)
     scale = float(spec.hyperparams().get("reward_scale", 1))
     scorer = None
@@ -124,12 +124,12 @@ def prepare_refinement(spec: RunSpec, classifier: FrameClassifier,
     sha = ds.fingerprint()
     if classifier.metadata.get("data_sha256") and sha != classifier.metadata["data_sha256"]:
         warn(f"the demonstrations {str(path)!r} are not the ones {spec.classifier!r} was "
-              f"trained on (their fingerprints differ)")
+             f"trained on (their fingerprints differ)")
     settings = RefineSettings.from_options(spec.refine_options)
     head = get_reward(spec.reward).head
     progress = None
     if head == "progress":  # the targets the progress head was trained on
         progress = progress_targets(fs, classifier.progress_target)
     clf = OnlineClassifier(classifier, settings, head=head).warm_up()
-    return RefinementSetup(clf, DemoEmbeddings.of(clf, fs.frames, fs.success, progress), str(path),
-                    sha)
+    embeddings = DemoEmbeddings.of(clf, fs.frames, fs.success, progress)
+    return RefinementSetup(clf, embeddings, str(path), sha)

@@ -37,10 +37,7 @@ from visreward.agents.callbacks import (
     truncate_csv,
 )
 from visreward.agents.checkpoints import CheckpointRef, load_latest, save_checkpoint
-from visreward.agents.demo_buffer import (
-    attach_demos,
-    buffer_kwargs,
-)
+from visreward.agents.demo_buffer import attach_demos, buffer_kwargs
 from visreward.agents.engines import get_engine
 from visreward.agents.health import health_summary
 from visreward.agents.inputs import (

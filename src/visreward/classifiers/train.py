@@ -40,10 +40,11 @@ from visreward.classifiers.data import (
     split_by_episode,
 )
 from visreward.classifiers.engines import torch_threads
-from visreward.classifiers.metrics import classification_metrics
+from visreward.classifiers.metrics import classification_metrics, evaluate_classifier
 from visreward.classifiers.models import ArchConfig, build_model, resolve_arch
 from visreward.demos.dataset import DemoDataset, FrameSet
 from visreward.errors import ConfigError, DatasetError
+from visreward.io import write_json_atomic
 
 
 @dataclass(frozen=True)
@@ -365,9 +366,6 @@ def train_and_score(train: DemoDataset, test: DemoDataset, arch: str, path: Path
     the demonstrations came from, for refinement), reload it from there and score the saved
     classifier on ``test``; the metrics (with ``train_s``) are written to ``scores`` and
     returned."""
-    from visreward.classifiers.metrics import evaluate_classifier
-    from visreward.io import write_json_atomic
-
     t0 = time.perf_counter()
     clf, _hist = train_classifier(train, arch, **options)
     clf.metadata["train_data"] = str(Path(train_data).resolve())

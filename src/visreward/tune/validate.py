@@ -53,6 +53,7 @@ def _items(cfg: dict[str, Any], tuned: dict[str, Any], seeds: list[int], steps: 
     """One run per arm (packaged, tuned) and seed."""
     items = []
     plugins, plugin_path = driver_plugins()
+    argv = None if command is None else tuple(command)
     for arm in ARMS:
         for seed in seeds:
             spec = RunSpec(task=cfg["task"], algo=cfg["algo"], reward=cfg["reward"], seed=seed,
@@ -63,8 +64,7 @@ def _items(cfg: dict[str, Any], tuned: dict[str, Any], seeds: list[int], steps: 
                            threshold=cfg.get("threshold"), engine=cfg["engine"])
             items.append(RunItem(spec=spec.to_dict(), arm=arm, eval_episodes=episodes,
                                  run_dir=str(run_folder(folder, arm, seed)), threads=threads,
-                                 command=None if command is None else tuple(command),
-                                 plugins=plugins, plugin_path=plugin_path))
+                                 command=argv, plugins=plugins, plugin_path=plugin_path))
     return items
 
 
