@@ -1,22 +1,18 @@
 #!/usr/bin/env bash
-# The test command: lint (ruff), type check (mypy), then the test suite (pytest) in two
-# tiers, each timed: the fast tier (every test but the end-to-end replays; run it alone
-# before a commit with `bash scripts/test.sh -m "not slow and not e2e"`), then the
-# end-to-end replays (marked e2e: the docs' commands, the Ray cluster, the experiment
-# scripts). Arguments replace the tiers with one pytest run of their own. Slow checks are
-# marked and deselected; run them with: bash scripts/test.sh -m slow
+# The test command: lint (ruff), type check (mypy), then the test suite (pytest), spread
+# over one pytest-xdist worker per core (the README replay's commands, which build on each
+# other, run in one worker, in order; so do the tests that share the Ray cluster). Before a
+# commit, the tier without the end-to-end replays (the docs' commands, the Ray cluster, the
+# experiment scripts) is enough: bash scripts/test.sh -m "not slow and not e2e".
+# Arguments replace the default selection. Slow checks are marked and deselected; run them
+# with: bash scripts/test.sh -m slow
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export MUJOCO_GL=${MUJOCO_GL:-egl}
 echo "== ruff"; .venv/bin/ruff check src tests benchmarks experiments
 echo "== mypy"; .venv/bin/mypy
-if [ "$#" -gt 0 ]; then
-    echo "== pytest $*"; .venv/bin/python -m pytest -q --durations=25 "$@"
-    exit
-fi
-for tier in "not slow and not e2e" "e2e and not slow"; do
-    echo "== pytest -m \"$tier\""
-    start=$SECONDS
-    .venv/bin/python -m pytest -q --durations=25 -m "$tier"
-    echo "== tier \"$tier\": $((SECONDS - start)) s"
-done
+XDIST=(-n "${VISREWARD_TEST_WORKERS:-logical}" --dist loadgroup)
+start=$SECONDS
+echo "== pytest ${*:--m 'not slow'}"
+.venv/bin/python -m pytest -q --durations=25 "${XDIST[@]}" "$@"
+echo "== pytest: $((SECONDS - start)) s"

@@ -32,6 +32,15 @@ def cluster_commands() -> dict[str, str]:
     return {role: v[0] for role, v in found.items()}
 
 
+@pytest.hookimpl(tryfirst=True)  # before pytest-xdist reads the groups
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Under ``pytest -n`` (scripts/test.sh): the tests that share the one Ray cluster run in
+    one worker, as do the README replay's commands, which build on each other in order."""
+    for item in items:
+        if "ray_cluster" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.xdist_group("ray"))
+
+
 def sh(command: str, env: dict[str, str], timeout: float = 300) -> str:
     out = subprocess.run(command, shell=True, cwd=ROOT, env=env, capture_output=True,
                          text=True, timeout=timeout)

@@ -26,7 +26,8 @@ from typing import Any
 
 import pytest
 
-pytestmark = pytest.mark.e2e  # the second tier of scripts/test.sh
+# the second tier of scripts/test.sh; one xdist worker runs the commands, in order
+pytestmark = [pytest.mark.e2e, pytest.mark.xdist_group("readme")]
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"

@@ -20,7 +20,8 @@ def test_four_builtin_tasks():
     # the paper's four; Fetch through two stacked views (fixed, or following the goal) and
     # Reacher through a camera that follows its target (from 0.4 m and from 0.2 m)
     assert set(ALL) == {"pendulum", "reacher", "pusher", "fetch-reach", "fetch-reach-2v",
-                        "fetch-reach-goal", "reacher-goal", "reacher-close"}
+                        "fetch-reach-goal", "reacher-goal", "reacher-close",
+                        "fetch-reach-close"}
     assert get_task("pendulum").threshold == 0.15
     for name in ("reacher", "pusher", "fetch-reach"):
         assert get_task(name).threshold == 0.01

@@ -16,8 +16,8 @@ import yaml
 
 from visreward.errors import ConfigError, UnknownNameError
 
-PRESETS = ("quick", "reduced", "paper", "robot", "robot-fetch", "robot-reacher",
-           "robot-reacher-close")
+PRESETS = ("quick", "reduced", "paper", "robot", "robot-fetch", "robot-fetch-close",
+           "robot-reacher", "robot-reacher-close")
 BACKENDS = ("local", "ray")
 
 

@@ -145,6 +145,17 @@ FETCH_GOAL_VIEWS = CameraSpec.stacked(
                height=IMAGE_SIZE // 2, track="target0"),
 )
 
+# The same two views from 0.2 m (twice the pixels per cm): through FETCH_GOAL_VIEWS the
+# classifier of robot-fetch agreed with the oracle on only 91-94% of a policy's visited
+# states, which hover at the 1 cm threshold; through these, trained with noisy-expert
+# episodes whose success frames fill the 1 cm ball, a seed-0 probe agreed on 98.5%
+# (docs/results/robot/fetch-close/README.md).
+FETCH_CLOSE_VIEWS = CameraSpec.stacked(
+    "fetch-close-side+front",
+    *(dataclasses.replace(v, distance=0.2, name=v.name.replace("goal", "close"))
+      for v in FETCH_GOAL_VIEWS.views),
+)
+
 # Reacher from above, following the target at 0.4 m (4.8 px per cm, against 3.1 for
 # REACHER_CAMERA), with the target drawn through what covers it (Task.xray): a fingertip on
 # the target shows a red-tinted fingertip at the centre, a link over it a red disc on the
@@ -223,5 +234,8 @@ BUILTIN_TASKS += (
                         xray=True, hyperparams_task="reacher"),
     # the same through FETCH_GOAL_VIEWS: two views that follow the goal (beyond the paper)
     dataclasses.replace(_FETCH, name="fetch-reach-goal", camera=FETCH_GOAL_VIEWS,
+                        hyperparams_task="fetch-reach"),
+    # ...and from half the distance (beyond the paper)
+    dataclasses.replace(_FETCH, name="fetch-reach-close", camera=FETCH_CLOSE_VIEWS,
                         hyperparams_task="fetch-reach"),
 )
