@@ -21,7 +21,8 @@ TINY = [
     f"steps={{{TASK}: 200}}", "eval_episodes=2", "curve_every=100", "curve_episodes=1",
     "checkpoint_every=100", "demos_train=2", "demos_test=2", "demos_random=0",
     "classifier_train={epochs: 1, progress_bar: false}",
-    "overrides={sac: {learning_starts: 50, batch_size: 32, policy_kwargs: {net_arch: [16]}}}",
+    "overrides={sac: {learning_starts: 50, batch_size: 32, buffer_size: 2000, "
+    "policy_kwargs: {net_arch: [16]}}}",
 ]
 TINY_SAC = ["learning_starts=50", "batch_size=32", "policy_kwargs={net_arch: [16]}"]
 

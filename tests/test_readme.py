@@ -8,8 +8,8 @@ The commands share one working folder and make one list, so a later command find
 earlier one wrote, on the same page or an earlier one (demos -> classifier -> agent ->
 evaluation, the ``quick`` study's classifier that the agent examples read, the README's
 tuning that the guide's ``tune --show`` reads). Only budgets are rewritten (steps, episodes,
-epochs, evaluation and checkpoint intervals, network and batch sizes, and a study's engine:
-its tiny runs train on SB3); every other word runs as the page has it.
+epochs, evaluation and checkpoint intervals, network and batch sizes, and a study's or a
+tuning's engine: its tiny runs train on SB3); every other word runs as the page has it.
 """
 
 from __future__ import annotations
@@ -179,6 +179,7 @@ def _tiny(args: list[str], cwd: Path) -> list[str]:
         args = _set_option(args, "--steps", lambda v: str(tiny_steps(int(v))))
         args = _set_option(args, "--eval-every", lambda v: str(EVAL_EVERY), str(EVAL_EVERY))
         args = _set_option(args, "--eval-episodes", lambda v: "1", "1")
+        args = _set_option(args, "--engine", lambda v: "sb3")  # no JAX compile per trial
         return _set_option(args, "--trials", lambda v: "1")
     if args[:1] == ["evaluate"]:
         n = str(TEST_EPISODES)
@@ -272,6 +273,11 @@ def test_parser_and_rewriting(tmp_path: Path) -> None:
     assert not any(w.startswith("policy_kwargs={net_arch: [16]") for w in t)
     assert tiny(cmds[3], tmp_path) == ["evaluate", "--episodes", "1", "r"]
     assert tiny(cmds[1], tmp_path) == cmds[1]
+    tuned = tiny(["tune", "--task", "fetch-reach", "--algo", "sac", "--trials", "12", "--steps",
+                  "20000", "--engine", "sbx", "--out", "T"], tmp_path)
+    assert tuned == ["tune", "--eval-episodes", "1", "--eval-every", "100", "--task",
+                     "fetch-reach", "--algo", "sac", "--trials", "1", "--steps", "100",
+                     "--engine", "sb3", "--out", "T"]
 
 
 def _in_process(args: list[str], cwd: Path) -> tuple[int, str, str]:

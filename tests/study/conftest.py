@@ -10,7 +10,9 @@ TINY_OVERRIDES = [
     "steps={pendulum: 200}", "eval_episodes=2", "curve_every=100", "curve_episodes=1",
     "checkpoint_every=100", "demos_train=2", "demos_test=2", "classifiers=[fast]",
     "reward_classifiers=[fast]", "classifier_train={epochs: 1, progress_bar: false}",
-    "overrides={sac: {learning_starts: 50, batch_size: 32, policy_kwargs: {net_arch: [16]}}}",
+    # a 2000-row buffer: every checkpoint pickles the whole buffer (SB3's default is 1e6 rows)
+    "overrides={sac: {learning_starts: 50, batch_size: 32, buffer_size: 2000, "
+    "policy_kwargs: {net_arch: [16]}}}",
 ]
 
 

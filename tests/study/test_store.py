@@ -76,7 +76,8 @@ def test_config_edits_keep_every_finished_run(study, tmp_path):
 
     # a hyperparameter edit makes both runs stale: the dry run says so and changes nothing;
     # the run keeps the old runs aside, whole, and redoes them
-    over = {"sac": {"learning_starts": 60, "batch_size": 32, "policy_kwargs": {"net_arch": [16]}}}
+    over = {"sac": {"learning_starts": 60, "batch_size": 32, "buffer_size": 2000,
+                    "policy_kwargs": {"net_arch": [16]}}}
     cfg = tiny_config(tmp_path, overrides=over)
     files = snapshot(study)
     dry = cli("study", "run", str(cfg), "--out", str(study), "--dry-run")
@@ -156,7 +157,7 @@ def _alive(pid: int) -> bool:
 def test_lock_refusal_and_kill_minus_9(tmp_path):
     """A second `study run` on a folder is refused naming the first; `kill -9` of the
     driver stops its workers; the rerun finishes and redoes no finished run."""
-    cfg = tiny_config(tmp_path, steps={"pendulum": 1500})
+    cfg = tiny_config(tmp_path, steps={"pendulum": 800})
     out = tmp_path / "s"
     proc = subprocess.Popen([sys.executable, "-m", "visreward.cli", "study", "run", str(cfg),
                              "--out", str(out)], stdout=subprocess.DEVNULL,

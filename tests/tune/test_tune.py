@@ -21,8 +21,8 @@ from visreward.tune.report import show
 from visreward.tune.runner import curve_score, point_value
 from visreward.tune.storage import open_study
 
-# learning_starts stays the packaged 1000, so each trial really trains 500 steps
-ARGS = ["--task", "pendulum", "--algo", "sac", "--steps", "1500", "--eval-every", "500",
+# learning_starts stays the packaged 1000, so each trial really trains 200 steps
+ARGS = ["--task", "pendulum", "--algo", "sac", "--steps", "1200", "--eval-every", "400",
         "--eval-episodes", "1", "--params", "learning_rate,gamma,batch_size",
         "--startup-trials", "2"]
 
@@ -118,7 +118,7 @@ def test_pruned_trial_is_recorded_as_pruned(tmp_path, capsys):
     for t in trials:
         result = json.loads((out / t.user_attrs["run_dir"] / "train.json").read_text())
         assert result["stopped_early"] is True
-        assert result["steps"] == 500  # stopped at the first curve point, not the budget
+        assert result["steps"] == 400  # stopped at the first curve point, not the budget
     rows = list(csv.DictReader((out / "trials.csv").open()))
     assert [r["state"] for r in rows] == ["pruned", "pruned"]
     assert not (out / "best.yaml").exists()  # no trial completed
@@ -195,14 +195,14 @@ def test_validate_compares_packaged_and_tuned_on_new_seeds(tmp_path, capsys):
     assert main(["tune", *ARGS, "--trials", "1", "--pruner", "none", "--out", str(out)]) == 0
     assert main(["tune", "--validate", str(out), "--seeds", "0"]) == 2  # the tuning's seed
     assert "seed 0 trained every trial" in capsys.readouterr().err
-    assert main(["tune", "--validate", str(out), "--seeds", "1", "--steps", "1200",
+    assert main(["tune", "--validate", str(out), "--seeds", "1", "--steps", "1100",
                  "--episodes", "2"]) == 0
     summary = json.loads((out / "validation.json").read_text())
     assert [(r["arm"], r["seed"]) for r in summary["runs"]] == [("packaged", 1), ("tuned", 1)]
     tuned = json.loads((out / "validation" / "tuned" / "seed1" / "config.json").read_text())
     trial = json.loads((out / "trials" / "trial-0000" / "config.json").read_text())
     assert tuned["hyperparams"] == trial["hyperparams"]  # the trial's, whole
-    assert tuned["spec"]["seed"] == 1 and tuned["spec"]["steps"] == 1200
+    assert tuned["spec"]["seed"] == 1 and tuned["spec"]["steps"] == 1100
     packaged = json.loads((out / "validation" / "packaged" / "seed1" / "config.json").read_text())
     assert packaged["spec"]["overrides"] == {}
     for arm in ("packaged", "tuned"):
@@ -215,7 +215,7 @@ def test_validate_compares_packaged_and_tuned_on_new_seeds(tmp_path, capsys):
     assert main(["tune", "--compare", str(out)]) == 0
     row = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("| pendulum")]
     rates = {r["arm"]: f"{r['success_rate']:.0%}" for r in summary["runs"]}
-    assert row and row[0].startswith("| pendulum | sac | dense | 1200 | " + rates["packaged"])
+    assert row and row[0].startswith("| pendulum | sac | dense | 1100 | " + rates["packaged"])
     gain = 100 * (summary["tuned"]["mean_success"] - summary["packaged"]["mean_success"])
     assert f"| {gain:+.0f} points |" in row[0]
     if gain:  # the better mean is in bold
