@@ -32,6 +32,34 @@ def cluster_commands() -> dict[str, str]:
     return {role: v[0] for role, v in found.items()}
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    """Under ``pytest -n N`` with N no more than the cores, each xdist worker runs on a core
+    of its own: what it starts (study and tuning workers, their PyTorch threads) sizes itself
+    to that core (``visreward.study.backends.usable_cores``) instead of every test worker
+    spinning threads for all the cores."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    count = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "0"))
+    if not worker.startswith("gw") or not hasattr(os, "sched_setaffinity"):
+        return
+    cores = sorted(os.sched_getaffinity(0))
+    if 1 < count <= len(cores):
+        os.sched_setaffinity(0, {cores[int(worker[2:]) % len(cores)]})
+
+
+@pytest.fixture
+def all_cores():
+    """Every core of the machine for this test's process (a pinned xdist worker's too), and
+    its own cores back after."""
+    if not hasattr(os, "sched_setaffinity"):
+        pytest.skip("no CPU affinity on this platform")
+    mine = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, range(os.cpu_count() or 1))
+    try:
+        yield sorted(os.sched_getaffinity(0))
+    finally:
+        os.sched_setaffinity(0, mine)
+
+
 @pytest.hookimpl(tryfirst=True)  # before pytest-xdist reads the groups
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Under ``pytest -n`` (scripts/test.sh): the tests that share the one Ray cluster run in

@@ -4,7 +4,7 @@ import os
 
 import pytest
 
-from visreward.study.backends import LocalBackend
+from visreward.study.backends import LocalBackend, threads_per_worker
 
 
 def _cores(item):
@@ -21,9 +21,9 @@ def _run(workers, n):
     return out
 
 
-@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="needs 2 cores")
-def test_two_workers_get_a_core_each_and_one_worker_all():
-    mine = sorted(os.sched_getaffinity(0))
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="needs 2 cores")
+def test_two_workers_get_a_core_each_and_one_worker_all(all_cores):
+    mine = all_cores
     two = _run(2, 4)
     by_pid = {r["pid"]: tuple(r["cores"]) for r in two}
     assert len(by_pid) == 2
@@ -31,3 +31,12 @@ def test_two_workers_get_a_core_each_and_one_worker_all():
     assert len(set(by_pid.values())) == 2  # distinct cores
     assert all(c[0] in mine for c in by_pid.values())
     assert all(r["cores"] == mine for r in _run(1, 2))  # a single worker is left unpinned
+
+
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="needs 2 cores")
+def test_threads_follow_the_cores_this_process_may_run_on(all_cores):
+    """Under ``taskset`` (or a container's cpuset, or a pinned test worker) a worker's
+    threads are sized to the cores it may use, not to every core of the machine."""
+    assert threads_per_worker(1) == len(all_cores)
+    os.sched_setaffinity(0, {all_cores[0]})
+    assert threads_per_worker(1) == 1 and threads_per_worker(2) == 1

@@ -33,11 +33,13 @@ def _states(folder):
 
 def _states_so_far(folder):
     """The trial states while a tune runs: none until its database holds the study (SQLite
-    makes the file before Optuna writes the study's record into it)."""
+    makes the file before Optuna writes the study's record into it, and a reader that opens
+    it meanwhile races the writer to create Optuna's tables: an IntegrityError)."""
     try:
         return _states(folder) if (folder / "tune.db").exists() else []
     except ConfigError as exc:
-        if "Record does not exist" not in str(exc):
+        if not any(m in str(exc) for m in ("Record does not exist", "IntegrityError",
+                                            "database is locked")):
             raise
         return []
 

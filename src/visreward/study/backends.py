@@ -25,9 +25,17 @@ class Backend(Protocol):
     ) -> None: ...
 
 
+def usable_cores() -> int:
+    """The cores this process may run on: its CPU affinity (``taskset``, a container's
+    cpuset, a test worker's pin) where the platform has one, else every core."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
 def threads_per_worker(workers: int) -> int:
     """Torch threads per worker so that N workers do not oversubscribe the cores."""
-    return max(1, (os.cpu_count() or 1) // max(workers, 1))
+    return max(1, usable_cores() // max(workers, 1))
 
 
 _STARTED: Any = None
