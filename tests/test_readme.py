@@ -8,8 +8,9 @@ The commands share one working folder and make one list, so a later command find
 earlier one wrote, on the same page or an earlier one (demos -> classifier -> agent ->
 evaluation, the ``quick`` study's classifier that the agent examples read, the README's
 tuning that the guide's ``tune --show`` reads). Only budgets are rewritten (steps, episodes,
-epochs, evaluation and checkpoint intervals, network and batch sizes, and a study's or a
-tuning's engine: its tiny runs train on SB3); every other word runs as the page has it.
+epochs, evaluation and checkpoint intervals, network and batch sizes, a validation's seeds
+to its first, and a study's or a tuning's engine: its tiny runs train on SB3); every other
+word runs as the page has it.
 """
 
 from __future__ import annotations
@@ -174,6 +175,7 @@ def _tiny(args: list[str], cwd: Path) -> list[str]:
         algo = args[args.index("--algo") + 1] if "--algo" in args else ""
         return _add_key_values(args, TINY_HYPERPARAMS.get(algo, {}), {"--resume", "--quiet"})
     if args[:1] == ["tune"] and "--validate" in args:
+        args = _set_option(args, "--seeds", lambda v: v.split(",")[0])  # one seed of them
         return _set_option(args, "--episodes", lambda v: "1", "1")
     if args[:1] == ["tune"] and "--show" not in args:
         args = _set_option(args, "--steps", lambda v: str(tiny_steps(int(v))))
@@ -278,6 +280,8 @@ def test_parser_and_rewriting(tmp_path: Path) -> None:
     assert tuned == ["tune", "--eval-episodes", "1", "--eval-every", "100", "--task",
                      "fetch-reach", "--algo", "sac", "--trials", "1", "--steps", "100",
                      "--engine", "sb3", "--out", "T"]
+    assert tiny(["tune", "--validate", "T", "--seeds", "1,2,3", "--workers", "2"], tmp_path) == [
+        "tune", "--episodes", "1", "--validate", "T", "--seeds", "1", "--workers", "2"]
 
 
 def _in_process(args: list[str], cwd: Path) -> tuple[int, str, str]:
