@@ -1,10 +1,12 @@
 """visreward tune: real Optuna studies of real (tiny) SB3 runs on Pendulum."""
 
+import contextlib
 import csv
 import json
 import os
 import re
 import signal
+import sqlite3
 import subprocess
 import sys
 import time
@@ -32,15 +34,16 @@ def _states(folder):
 
 
 def _states_so_far(folder):
-    """The trial states while a tune runs: none until its database holds the study (SQLite
-    makes the file before Optuna writes the study's record into it, and a reader that opens
-    it meanwhile races the writer to create Optuna's tables: an IntegrityError)."""
+    """The trial states while a tune runs, read from its SQLite file read-only: a reader
+    that opened it through Optuna would race the writer to create Optuna's tables (an
+    IntegrityError or "table already exists"). None until the tables exist."""
+    db = folder / "tune.db"
+    if not db.exists():
+        return []
     try:
-        return _states(folder) if (folder / "tune.db").exists() else []
-    except ConfigError as exc:
-        if not any(m in str(exc) for m in ("Record does not exist", "IntegrityError",
-                                            "database is locked")):
-            raise
+        with contextlib.closing(sqlite3.connect(f"file:{db}?mode=ro", uri=True)) as con:
+            return [r[0] for r in con.execute("SELECT state FROM trials ORDER BY number")]
+    except sqlite3.OperationalError:  # no tables yet, or the writer holds the lock
         return []
 
 
