@@ -29,10 +29,6 @@ ARGS = ["--task", "pendulum", "--algo", "sac", "--steps", "1200", "--eval-every"
         "--startup-trials", "2"]
 
 
-def _states(folder):
-    return [t.state.name for t in open_study(folder).get_trials(deepcopy=False)]
-
-
 def _states_so_far(folder):
     """The trial states while a tune runs, read from its SQLite file read-only: a reader
     that opened it through Optuna would race the writer to create Optuna's tables (an
