@@ -183,6 +183,36 @@ def test_the_bc_term_pulls_the_actor_onto_the_demonstration_actions(demos):
     assert err() < 0.3 * before
 
 
+def test_bc_pretraining_clones_the_actor_before_rl(tmp_path, demos):
+    """bc_pretrain_steps 300 and no RL update (learning_starts past the run): the trained
+    actor's deterministic actions on the demonstration states are much nearer the
+    demonstrated ones than the same seed's untrained actor's; a resume does not clone again."""
+    import json
+
+    over = {**TINY["sac"], "learning_starts": 10_000}
+    kw = dict(task="pendulum", algo="sac", reward="sparse", seed=0, engine="sbx",
+              demo_ratio=0.5, demos=demos, eval_every=100, eval_episodes=1,
+              checkpoint_every=100)
+    run = tmp_path / "run"
+    train_run(RunSpec(**kw, steps=100, overrides={**over, "bc_pretrain_steps": 300}), run)
+    clone = json.loads((run / "bc_pretrain.json").read_text())
+    assert clone["steps"] == 300 and clone["last_loss"] < 0.5 * clone["first_loss"]
+    ld = prepare_learner_demos(RunSpec(**kw, steps=100, overrides=over))
+    fresh = _model("sbx", demos, 0.5)
+    cloned = SBX.SAC.load(run / "model.zip", device="cpu")
+
+    def err(model):
+        act, _ = model.predict(ld.transitions.obs, deterministic=True)
+        return float(((model.policy.scale_action(act) - fresh.replay_buffer.demo_actions) ** 2
+                      ).mean())
+
+    assert err(cloned) < 0.3 * err(fresh)
+    mtime = (run / "bc_pretrain.json").stat().st_mtime_ns
+    train_run(RunSpec(**kw, steps=200, overrides={**over, "bc_pretrain_steps": 300}), run,
+              resume=True)
+    assert (run / "bc_pretrain.json").stat().st_mtime_ns == mtime
+
+
 @pytest.mark.parametrize("args, message", [
     (["--algo", "ppo", "--demo-ratio", "0.5"], "demo_ratio is for off-policy algorithms"),
     (["--algo", "sac", "--demo-ratio", "1"], "demo_ratio must be a number in [0, 1)"),
@@ -195,6 +225,14 @@ def test_the_bc_term_pulls_the_actor_onto_the_demonstration_actions(demos):
      "implemented for sac on engine 'sbx'"),
     (["--algo", "td3", "--demo-ratio", "0.5", "--engine", "sbx", "bc_weight=1"],
      "implemented for sac on engine 'sbx'"),
+    (["--algo", "sac", "--demo-ratio", "0.5", "bc_pretrain_steps=10"],
+     "implemented for sac on engine 'sbx'"),
+    (["--algo", "sac", "--engine", "sbx", "bc_pretrain_steps=-1"],
+     "bc_pretrain_steps must be an integer >= 0, got -1"),
+    (["--algo", "sac", "intervene_episodes=5"], "needs demo_ratio > 0"),
+    (["--algo", "sac", "--demo-ratio", "0.5", "intervene_episodes=5", "intervene_share=2"],
+     "intervene_share must be a number in (0, 1], got 2"),
+    (["--algo", "ppo", "intervene_episodes=5"], "off-policy run, not ppo's"),
 ])
 def test_bad_demonstration_options_get_one_clear_error_before_any_work(
         tmp_path, capsys, demos, args, message):

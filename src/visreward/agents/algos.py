@@ -27,12 +27,17 @@ ACTION_NOISE: dict[str, Any] = {
 """``action_noise`` values: exploration noise of scale ``action_noise_std`` (off-policy)."""
 
 # keys consumed by visreward rather than passed to the SB3 constructor
+INTERVENE_KEYS = ("intervene_episodes", "intervene_share", "intervene_after")
+"""Interventions as in HIL-SERL (:mod:`visreward.agents.interventions`)."""
 _OWN_KEYS = {"n_envs", "vec_env", "action_noise", "action_noise_std", "reward_scale",
-             "bc_weight", "bc_qfilter"}
+             "bc_weight", "bc_qfilter", "bc_pretrain_steps", *INTERVENE_KEYS}
 """``reward_scale``: the training rewards are multiplied by it (not the learning curve's
 oracle returns, nor the evaluation's). ``bc_weight`` (> 0) and ``bc_qfilter``: a
 behaviour-cloning term on the demonstration rows of the actor's batch (SAC on SBX, with
-``demo_ratio`` > 0; :mod:`visreward.agents.bc`)."""
+``demo_ratio`` > 0; :mod:`visreward.agents.bc`). ``bc_pretrain_steps``: gradient steps of
+behaviour cloning on the demonstrations before RL (the same engine and algorithm).
+``intervene_*``: the scripted expert takes over some early episodes
+(:mod:`visreward.agents.interventions`; off-policy runs with ``demo_ratio`` > 0)."""
 BC_KEYS = ("bc_weight", "bc_qfilter")
 VEC_ENVS = ("dummy", "subproc")
 """``vec_env`` values: the envs step in the training process, or each in its own."""
@@ -108,6 +113,7 @@ def check_hyperparams(algo: str, params: dict[str, Any], engine: str = DEFAULT_E
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not v > 0:
             raise ConfigError(f"{key} must be a number > 0, got {v!r}")
     _check_bc(algo, params, engine)
+    _check_interventions(algo, params)
     if bad:
         hints = []
         for k in bad:
@@ -125,9 +131,27 @@ def _check_bc(algo: str, params: dict[str, Any], engine: str) -> None:
     q = params.get("bc_qfilter", False)
     if not isinstance(q, bool):
         raise ConfigError(f"bc_qfilter must be true or false, got {q!r}")
-    if (w or q) and (algo, engine) != ("sac", "sbx"):
-        raise ConfigError(f"bc_weight and bc_qfilter are implemented for sac on engine 'sbx', "
-                          f"not {algo} on {engine!r}")
+    n = params.get("bc_pretrain_steps", 0)
+    if not isinstance(n, int) or isinstance(n, bool) or n < 0:
+        raise ConfigError(f"bc_pretrain_steps must be an integer >= 0, got {n!r}")
+    if (w or q or n) and (algo, engine) != ("sac", "sbx"):
+        raise ConfigError(f"bc_weight, bc_qfilter and bc_pretrain_steps are implemented for "
+                          f"sac on engine 'sbx', not {algo} on {engine!r}")
+
+
+def _check_interventions(algo: str, params: dict[str, Any]) -> None:
+    episodes = params.get("intervene_episodes", 0)
+    if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 0:
+        raise ConfigError(f"intervene_episodes must be an integer >= 0, got {episodes!r}")
+    share = params.get("intervene_share", 1.0)
+    if not isinstance(share, (int, float)) or isinstance(share, bool) or not 0 < share <= 1:
+        raise ConfigError(f"intervene_share must be a number in (0, 1], got {share!r}")
+    after = params.get("intervene_after", 0)
+    if not isinstance(after, int) or isinstance(after, bool) or after < 0:
+        raise ConfigError(f"intervene_after must be an integer >= 0, got {after!r}")
+    if episodes and not ALGORITHMS.get(algo).off_policy:
+        raise ConfigError(f"interventions join the demonstration buffer of an off-policy "
+                          f"run, not {algo}'s")
 
 
 def model_class(algo: str, engine: str, params: dict[str, Any]) -> Any:

@@ -17,6 +17,10 @@ its two terms, so that ``bc_weight`` keeps its meaning whatever the reward's sca
 Hyperparameter keys (visreward's own, see :mod:`visreward.agents.algos`): ``bc_weight``
 (> 0 selects this class; SAC on the ``sbx`` engine, with ``demo_ratio`` > 0) and
 ``bc_qfilter`` (bool).
+
+:func:`clone_actor` (key ``bc_pretrain_steps``) initialises the actor by behaviour cloning
+before RL starts, minimising the same error |a - a_demo|^2 over whole batches of
+demonstrations (any SBX SAC with a demonstration buffer, with or without the BC term).
 """
 
 from __future__ import annotations
@@ -27,7 +31,47 @@ from typing import Any
 import flax
 import jax
 import jax.numpy as jnp
+import numpy as np
 from sbx import SAC
+
+
+def _bc_error(pi: jax.Array, demo_actions: jax.Array) -> jax.Array:
+    """Per row, the squared distance of the actor's actions from the demonstrations'."""
+    return ((pi - demo_actions) ** 2).sum(axis=-1)
+
+
+def clone_actor(model: Any, steps: int, seed: int) -> dict[str, Any]:
+    """Behaviour-clone ``model``'s actor (SBX SAC) onto its replay buffer's demonstrations:
+    ``steps`` gradient steps of its own optimiser, each on ``model.batch_size`` rows drawn
+    (from ``seed``) with replacement, minimising :func:`_bc_error` of the actor's
+    reparameterised sample. Returns the first and last batches' mean error."""
+    rb = model.replay_buffer
+    if not getattr(rb, "demo_size", 0):
+        raise ValueError("behaviour cloning needs the replay buffer's demonstrations")
+    idx = np.random.default_rng(seed).integers(0, rb.demo_size, (steps, model.batch_size))
+    state, key, losses = _clone_steps(model.policy.actor_state, jnp.asarray(rb.demo_obs),
+                                      jnp.asarray(rb.demo_actions), jnp.asarray(idx), model.key)
+    model.policy.actor_state, model.key = state, key
+    return {"steps": int(steps), "first_loss": round(float(losses[0]), 6),
+            "last_loss": round(float(losses[-1]), 6)}
+
+
+@jax.jit
+def _clone_steps(actor_state: Any, obs: jax.Array, actions: jax.Array, idx: jax.Array,
+                 key: jax.Array) -> Any:
+    def one(carry: Any, rows: jax.Array) -> Any:
+        state, key = carry
+        key, noise_key = jax.random.split(key)
+
+        def loss(params: flax.core.FrozenDict) -> jax.Array:
+            pi = state.apply_fn(params, obs[rows]).sample(seed=noise_key)
+            return _bc_error(pi, actions[rows]).mean()
+
+        value, grads = jax.value_and_grad(loss)(state.params)
+        return (state.apply_gradients(grads=grads), key), value
+
+    (state, key), losses = jax.lax.scan(one, (actor_state, key), idx)
+    return state, key, losses
 
 
 class BCSAC(SAC):
@@ -65,7 +109,7 @@ class BCSAC(SAC):
             min_qf_pi = q_min(observations, pi)
             ent_coef_value = ent_coef_state.apply_fn({"params": ent_coef_state.params})
             loss = (ent_coef_value * log_prob - min_qf_pi).mean()
-            err = ((pi[:n_demo] - actions[:n_demo]) ** 2).sum(axis=-1)
+            err = _bc_error(pi[:n_demo], actions[:n_demo])
             if qfilter:
                 q_demo = q_min(observations[:n_demo], actions[:n_demo])[:, 0]
                 keep = jax.lax.stop_gradient(q_demo > min_qf_pi[:n_demo, 0])

@@ -168,6 +168,12 @@ class DemoReplayBuffer(ReplayBuffer):
     A sample of ``k * batch_size`` rows is ``k`` batches, each of ``round(R * batch_size)``
     demonstration rows followed by online rows. Demonstration rows never end an episode
     (visreward's episodes only time out, and a time-out bootstraps).
+
+    A step taken over by an intervener (``info["intervention"]``, see
+    :mod:`visreward.agents.interventions`) is stored with the action taken, not the
+    policy's, and is appended to the demonstrations (HIL-SERL). Those rows keep the reward
+    the run gave them when they were collected: :meth:`set_demo_rewards` rescores the
+    recorded rows only (``demo_recorded``).
     """
 
     def __init__(self, *args: Any, demo_ratio: float = 0.0, batch_size: int = 256,
@@ -179,6 +185,13 @@ class DemoReplayBuffer(ReplayBuffer):
         self.demo_actions: np.ndarray | None = None
         self.demo_next_obs: np.ndarray | None = None
         self.demo_rewards: np.ndarray | None = None
+        self.demo_recorded = 0
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """A buffer pickled before interventions existed holds recorded rows only."""
+        obs = state.get("demo_obs")
+        state.setdefault("demo_recorded", 0 if obs is None else len(obs))
+        self.__dict__.update(state)
 
     @property
     def demo_size(self) -> int:
@@ -200,18 +213,46 @@ class DemoReplayBuffer(ReplayBuffer):
         if tr.actions.shape[1:] != space.shape:
             raise ConfigError(f"the demonstrations' actions have shape {tr.actions.shape[1:]},"
                               f" the run's action space {space.shape}")
-        low, high = space.low.astype(np.float32), space.high.astype(np.float32)
-        a = np.clip(tr.actions, low, high)
         self.demo_obs = tr.obs.astype(self.observations.dtype)
         self.demo_next_obs = tr.next_obs.astype(self.observations.dtype)
-        self.demo_actions = (2.0 * (a - low) / (high - low) - 1.0).astype(self.actions.dtype)
+        self.demo_actions = self._scaled(tr.actions)
+        self.demo_recorded = len(tr)
+        self.demo_rewards = np.zeros(len(tr), np.float32)
         self.set_demo_rewards(rewards)
 
+    def _scaled(self, actions: np.ndarray) -> np.ndarray:
+        """Env-unit actions clipped to the box and scaled into [-1, 1], as SB3 stores them."""
+        space = self.action_space
+        assert isinstance(space, spaces.Box)
+        low, high = space.low.astype(np.float32), space.high.astype(np.float32)
+        a = np.clip(np.asarray(actions, np.float32), low, high)
+        return (2.0 * (a - low) / (high - low) - 1.0).astype(self.actions.dtype)
+
     def set_demo_rewards(self, rewards: np.ndarray) -> None:
+        """The recorded demonstrations' rewards (interventions' rows keep theirs)."""
         r = np.asarray(rewards, np.float32).reshape(-1)
-        if len(r) != self.demo_size:
-            raise ValueError(f"{len(r)} rewards for {self.demo_size} demonstration transitions")
-        self.demo_rewards = r
+        if len(r) != self.demo_recorded or self.demo_rewards is None:
+            raise ValueError(f"{len(r)} rewards for {self.demo_recorded} recorded "
+                             f"demonstration transitions")
+        self.demo_rewards = np.concatenate([r, self.demo_rewards[self.demo_recorded:]])
+
+    def add(self, obs: np.ndarray, next_obs: np.ndarray, action: np.ndarray,
+            reward: np.ndarray, done: np.ndarray, infos: list[dict[str, Any]]) -> None:
+        """SB3's ``add``; the rows an intervener took over carry its action and are
+        appended to the demonstrations."""
+        taken = [i for i, info in enumerate(infos) if info.get("intervention") is not None]
+        if taken and self.demo_obs is not None:
+            assert self.demo_actions is not None and self.demo_next_obs is not None
+            assert self.demo_rewards is not None
+            action = np.array(action, copy=True)
+            action[taken] = self._scaled(np.stack([infos[i]["intervention"] for i in taken]))
+            rows = np.asarray(taken)
+            self.demo_obs = np.concatenate([self.demo_obs, np.asarray(obs)[rows]])
+            self.demo_next_obs = np.concatenate([self.demo_next_obs, np.asarray(next_obs)[rows]])
+            self.demo_actions = np.concatenate([self.demo_actions, action[rows]])
+            self.demo_rewards = np.concatenate(
+                [self.demo_rewards, np.asarray(reward, np.float32).reshape(-1)[rows]])
+        super().add(obs, next_obs, action, reward, done, infos)
 
     def sample(self, batch_size: int, env: Any = None) -> ReplayBufferSamples:
         nd = self.demo_per_batch
@@ -244,7 +285,7 @@ class DemoReplayBuffer(ReplayBuffer):
             np.zeros((len(idx), 1), dtype=self.dones.dtype),
             self._normalize_reward(self.demo_rewards[idx].reshape(-1, 1), env),
         )
-        return ReplayBufferSamples(*tuple(map(self.to_torch, data)))
+        return ReplayBufferSamples(*(self.to_torch(np.asarray(d)) for d in data))
 
 
 def buffer_kwargs(ratio: float) -> dict[str, Any]:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -14,6 +14,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 from visreward.agents.algos import ALGORITHMS
 from visreward.agents.demo_buffer import check_demo_kinds, check_demo_ratio
 from visreward.agents.engines import DEFAULT_ENGINE, get_engine
+from visreward.agents.interventions import Intervene, Intervener
 from visreward.errors import ConfigError, VisrewardError
 from visreward.io import write_json_atomic  # noqa: F401  (re-exported for old imports)
 from visreward.refine.modes import RefineSettings, check_refine_mode
@@ -266,6 +267,10 @@ def env_factory(spec: RunSpec, render: bool | None = None) -> Callable[[], gym.E
     return make
 
 
+def _intervened(make: Callable[[], gym.Env], intervener: Intervener) -> Callable[[], gym.Env]:
+    return lambda: Intervene(make(), intervener)
+
+
 class VecScaleReward(VecEnvWrapper):
     """Multiplies the rewards by ``scale`` (the ``reward_scale`` hyperparameter); the
     Monitor inside records the unscaled episode returns."""
@@ -284,12 +289,15 @@ class VecScaleReward(VecEnvWrapper):
 
 def make_vec_env(
     spec: RunSpec, n_envs: int, classifier: FrameClassifier | None, subprocess: bool = False,
-    reward_scale: float = 1.0,
+    reward_scale: float = 1.0, interveners: Sequence[Intervener] | None = None,
 ) -> VecEnv:
     """The training ``VecEnv``; for visual rewards frames are scored in one batched forward
     (and kept in each step's ``info`` for a ``query`` refinement's labeller); rewards times
-    ``reward_scale``."""
+    ``reward_scale``. ``interveners``: one per env, who may take over its episodes
+    (:class:`~visreward.agents.interventions.Intervene`)."""
     fns = [env_factory(spec) for _ in range(n_envs)]
+    if interveners is not None:
+        fns = [_intervened(fn, iv) for fn, iv in zip(fns, interveners, strict=True)]
     venv: VecEnv = SubprocVecEnv(fns) if subprocess and n_envs > 1 else DummyVecEnv(fns)
     if get_reward(spec.reward).visual:
         assert classifier is not None

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +47,7 @@ from visreward.agents.inputs import (
     prepare_learner_demos,
     prepare_refinement,
 )
+from visreward.agents.interventions import Intervener, scripted_interveners
 from visreward.agents.spec import (
     CURVE_SEED,
     FINAL_CLASSIFIER,
@@ -91,6 +93,7 @@ def train_run(
     lock_wait: float = 0,
     demos: str | None = None,
     on_curve: CurveHook | None = None,
+    interveners: Sequence[Intervener] | None = None,
 ) -> dict[str, Any]:
     """Train ``spec`` into folder ``out``; with ``resume``, continue from its newest sound
     checkpoint (or from its final model, when ``spec.steps`` grew past a finished run).
@@ -100,6 +103,9 @@ def train_run(
     demonstrations where ``spec.demos`` names none (a study's own; not part of the run's
     identity). ``on_curve``: called with each learning-curve row; when it returns False the
     training stops there, and ``train.json`` says ``stopped_early`` (a pruned tuning trial).
+    ``interveners``: one per env, who may take over its episodes (a person's, see
+    :mod:`visreward.agents.interventions`); by default the scripted expert of the
+    ``intervene_*`` keys, if any.
     """
     out = Path(out)
     get_task(spec.task, threshold=spec.threshold)
@@ -118,14 +124,25 @@ def train_run(
         assert classifier is not None
         refining = prepare_refinement(spec, classifier, demos)
         classifier = refining.clf
-    if params.get("bc_weight") and not spec.demo_ratio:
-        raise ConfigError("bc_weight clones the demonstration rows of each batch: it needs "
-                          "demo_ratio > 0 (--demo-ratio R)")
+    _check_needs_demos(spec, params, interveners)
     learner_demos = prepare_learner_demos(spec, classifier, demos) if spec.demo_ratio else None
     ensure_dir(out, "run folder")
     with FolderLock(out, "run folder", wait=lock_wait):
         return _train_locked(spec, out, params, classifier, resume, n_envs, verbose, command,
-                             refining, on_curve, learner_demos)
+                             refining, on_curve, learner_demos, interveners)
+
+
+def _check_needs_demos(spec: RunSpec, params: dict[str, Any],
+                       interveners: Sequence[Intervener] | None) -> None:
+    """The keys that act on the demonstration buffer need one (``demo_ratio`` > 0)."""
+    if spec.demo_ratio:
+        return
+    used = [k for k in ("bc_weight", "bc_pretrain_steps", "intervene_episodes") if params.get(k)]
+    if interveners is not None:
+        used.append("an intervener")
+    if used:
+        raise ConfigError(f"{', '.join(used)}: acts on the demonstration buffer, so the run "
+                          f"needs demo_ratio > 0 (--demo-ratio R)")
 
 
 def _check_folder(spec: RunSpec, out: Path, resume: bool) -> dict[str, Any] | None:
@@ -224,6 +241,11 @@ def _model(spec: RunSpec, out: Path, params: dict[str, Any], venv: Any, resume: 
     )
     if learner_demos is not None:
         attach_demos(model, learner_demos.transitions, learner_demos.rewards)
+    if params.get("bc_pretrain_steps"):
+        from visreward.agents.bc import clone_actor
+
+        write_json_atomic(out / "bc_pretrain.json",
+                          clone_actor(model, int(params["bc_pretrain_steps"]), spec.seed))
     for name in ("curve.csv", "health.csv"):
         (out / name).unlink(missing_ok=True)
     return model, 0, 0.0
@@ -254,6 +276,7 @@ def _train_locked(
     refining: RefinementSetup | None = None,
     on_curve: CurveHook | None = None,
     learner_demos: LearnerDemos | None = None,
+    interveners: Sequence[Intervener] | None = None,
 ) -> dict[str, Any]:
     task = get_task(spec.task, threshold=spec.threshold)
     finished = _check_folder(spec, out, resume)
@@ -267,11 +290,15 @@ def _train_locked(
     n = int(n_envs or params.get("n_envs", 1))
     reward_scale = float(params.get("reward_scale", 1))
     # subproc: each env steps and renders in its own process (the classifier stays here)
+    if interveners is None:
+        interveners = scripted_interveners(task, params, spec.seed, n)
     venv = make_vec_env(spec, n, classifier, subprocess=params.get("vec_env") == "subproc",
-                        reward_scale=reward_scale)
+                        reward_scale=reward_scale, interveners=interveners)
     refiner = _refinement_callback(spec, refining, out, reward_scale, learner_demos)
     model, start_steps, prior_wall = _model(spec, out, params, venv, resume, verbose, refiner,
                                             learner_demos)
+    if interveners is not None:  # a resumed run's interventions go on where they were
+        venv.env_method("skip_episodes", start_steps // (n * task.episode_steps))
     eval_env = env_factory(spec, render=False)()
     seeds = [CURVE_SEED + i for i in range(spec.eval_episodes)]
     curve = LearningCurve(out / "curve.csv", eval_env, task, spec.eval_every, seeds, prior_wall,
@@ -327,6 +354,9 @@ def _finish(spec: RunSpec, out: Path, model: Any, start_steps: int, wall: float,
     }
     if curve.stopped:
         result["stopped_early"] = True
+    rb: Any = getattr(model, "replay_buffer", None)
+    if getattr(rb, "demo_size", 0) > getattr(rb, "demo_recorded", 0):
+        result["intervention_transitions"] = rb.demo_size - rb.demo_recorded
     if refiner is not None:
         result["refine"] = {**refiner.stats, "mode": spec.refine,
                             "collapsed": bool(refiner.stats["collapsed_at"])}
