@@ -282,7 +282,6 @@ def _train_locked(
     finished = _check_folder(spec, out, resume)
     if finished is not None:
         return finished
-    ckpt = out / "checkpoints"
     if resume:  # what a kill mid-write left (the folder is locked: no writer is in flight)
         for p in remove_leftovers(out):
             warn(f"removed {p}, left half-written by an interrupted run")
@@ -309,31 +308,49 @@ def _train_locked(
         return {"wall_s": round(prior_wall + time.perf_counter() - t0, 2)}
 
     write_files = None if refiner is None else refiner.write_state
-    callbacks: list[Any] = [curve, Checkpoint(ckpt, spec.checkpoint_every, extra, write_files)]
-    if refiner is not None:
-        callbacks.insert(0, refiner)  # stores each step's embedding before anything else
-    health = _health_callback(spec, out, classifier, refiner)
-    if health is not None:
-        callbacks.append(health)
+    checkpoint = Checkpoint(out / "checkpoints", spec.checkpoint_every, extra, write_files)
+    callbacks = _callbacks(spec, out, classifier, refiner, curve, checkpoint)
     remaining = spec.steps - start_steps
     if remaining > 0:
-        model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
+        model.learn(total_timesteps=remaining, callback=callbacks,
                     reset_num_timesteps=start_steps == 0, tb_log_name="run",
                     progress_bar=verbose > 0)
     wall = prior_wall + time.perf_counter() - t0
     if curve.last_step != model.num_timesteps and remaining > 0 and not curve.stopped:
         curve.num_timesteps = model.num_timesteps
         curve.record()  # the curve always ends at the final step
-    save_checkpoint(model, ckpt, {"wall_s": round(wall, 2)}, write_files)
-    if refiner is not None:  # the final version: evaluate and the report use it
-        refiner.clf.snapshot(refiner.clf.step, {"mode": spec.refine}).save(
-            out / FINAL_CLASSIFIER)
-    with atomic_path(out / "model.zip") as tmp:
-        model.save(tmp)
+    _save_final(spec, out, model, wall, refiner)
     venv.close()
     eval_env.close()
     return _finish(spec, out, model, start_steps, wall, time.perf_counter() - t0, n, curve,
                    refiner)
+
+
+def _save_final(spec: RunSpec, out: Path, model: Any, wall: float,
+                refiner: RefinementCallback | None) -> None:
+    """The last checkpoint, a refining run's final classifier (evaluate and the report use
+    it) and ``model.zip``."""
+    write_files = None if refiner is None else refiner.write_state
+    save_checkpoint(model, out / "checkpoints", {"wall_s": round(wall, 2)}, write_files)
+    if refiner is not None:
+        refiner.clf.snapshot(refiner.clf.step, {"mode": spec.refine}).save(
+            out / FINAL_CLASSIFIER)
+    with atomic_path(out / "model.zip") as tmp:
+        model.save(tmp)
+
+
+def _callbacks(spec: RunSpec, out: Path, classifier: FrameClassifier | None,
+               refiner: RefinementCallback | None, curve: LearningCurve,
+               checkpoint: Checkpoint) -> CallbackList:
+    """The refiner (first: it stores each step's embedding before anything else reads
+    it), the learning curve, the checkpoints and a visual run's reward health."""
+    callbacks: list[Any] = [curve, checkpoint]
+    if refiner is not None:
+        callbacks.insert(0, refiner)
+    health = _health_callback(spec, out, classifier, refiner)
+    if health is not None:
+        callbacks.append(health)
+    return CallbackList(callbacks)
 
 
 def _finish(spec: RunSpec, out: Path, model: Any, start_steps: int, wall: float,

@@ -38,6 +38,34 @@ def _flat_obs(env: gym.Env, obs: Any) -> np.ndarray:
     return np.asarray(gym.spaces.flatten(env.observation_space, obs), dtype=np.float64)
 
 
+def _episode_policy(task: Task, env: gym.Env, seed: int,
+                    kind: str) -> Callable[[gym.Env, Any], np.ndarray]:
+    """The (env, obs) -> action policy of an episode of ``kind`` in ``env``, just reset
+    with ``seed`` (see :func:`record_episode`)."""
+    if kind == "random":
+        return lambda _e, _o: np.asarray(env.action_space.sample())
+    if kind == "wander":
+        held: list[np.ndarray] = []
+
+        def wander(_e: gym.Env, _o: Any) -> np.ndarray:
+            if len(held) % WANDER_HOLD == 0:
+                held.append(np.asarray(env.action_space.sample()))
+            else:
+                held.append(held[-1])
+            return held[-1]
+
+        return wander
+    if task.expert is None:
+        raise ConfigError(f"task {task.name!r} has no scripted expert; bring your own demos")
+    expert = task.expert()
+    if kind == "noisy-expert" and hasattr(expert, "noise"):
+        expert.noise = NOISY_EXPERT_NOISE
+    rng = np.random.default_rng(seed)
+    expert.reset(env.unwrapped, rng)
+    scale = float(rng.uniform(*SLOW_EXPERT_SCALES)) if kind == "slow-expert" else 1.0
+    return lambda e, o: scale * np.asarray(expert.act(e.unwrapped, o))
+
+
 def record_episode(
     task: Task,
     env: gym.Env,
@@ -55,33 +83,7 @@ def record_episode(
     obs, _ = env.reset(seed=seed)
     reset_state = _flat_obs(env, obs)
     env.action_space.seed(seed)
-    act = policy
-    if act is None and kind == "random":
-
-        def act(_e: gym.Env, _o: Any) -> np.ndarray:
-            return np.asarray(env.action_space.sample())
-    elif act is None and kind == "wander":
-        held: list[np.ndarray] = []
-
-        def act(_e: gym.Env, _o: Any) -> np.ndarray:
-            if len(held) % WANDER_HOLD == 0:
-                held.append(np.asarray(env.action_space.sample()))
-            else:
-                held.append(held[-1])
-            return held[-1]
-    elif act is None:
-        if task.expert is None:
-            raise ConfigError(f"task {task.name!r} has no scripted expert; bring your own demos")
-        expert = task.expert()
-        if kind == "noisy-expert" and hasattr(expert, "noise"):
-            expert.noise = NOISY_EXPERT_NOISE
-        rng = np.random.default_rng(seed)
-        expert.reset(env.unwrapped, rng)
-        scale = float(rng.uniform(*SLOW_EXPERT_SCALES)) if kind == "slow-expert" else 1.0
-
-        def act(e: gym.Env, o: Any) -> np.ndarray:
-            return scale * np.asarray(expert.act(e.unwrapped, o))
-
+    act = policy or _episode_policy(task, env, seed, kind)
     frames, measures, states, actions = [], [], [], []
     for _ in range(task.episode_steps):
         action = np.asarray(act(env, obs), dtype=np.float32)

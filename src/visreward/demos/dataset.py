@@ -274,6 +274,17 @@ def save_dataset(ds: DemoDataset, path: str | os.PathLike[str]) -> Path:
     return path
 
 
+def _read_episode(g: Any, version: int) -> Episode:
+    """One episode's HDF5 group. Version 1 files hold every array: a missing one reads as
+    damage there (a ``KeyError``)."""
+    arrays = {name: np.asarray(g[name][()]) for name in _ARRAYS
+              if version == 1 or name in _LABELS or name in g}
+    arrays.update({name: np.asarray(g[name][()]) for name in OPTIONAL_ARRAYS if name in g})
+    return Episode(**arrays, seed=int(g.attrs["seed"]), kind=str(g.attrs["kind"]),
+                   episode_success=bool(g.attrs["success"]),
+                   episode_length=int(g.attrs["length"]), name=str(g.attrs.get("name", "")))
+
+
 def load_dataset(path: str | os.PathLike[str]) -> DemoDataset:
     """Read and validate a dataset; a missing, truncated, foreign or wrong-version file
     raises :class:`DatasetError` naming the problem."""
@@ -304,29 +315,9 @@ def load_dataset(path: str | os.PathLike[str]) -> DemoDataset:
         try:
             data = f["data"]
             n = int(data.attrs["num_episodes"])
-            episodes = []
-            for i in range(n):
-                g = data[f"demo_{i}"]
-                # version 1 files hold every array: a missing one reads as damage there
-                arrays = {
-                    name: np.asarray(g[name][()])
-                    for name in _ARRAYS
-                    if version == 1 or name in _LABELS or name in g
-                }
-                arrays.update({name: np.asarray(g[name][()]) for name in OPTIONAL_ARRAYS
-                               if name in g})
-                episodes.append(
-                    Episode(
-                        **arrays,
-                        seed=int(g.attrs["seed"]),
-                        kind=str(g.attrs["kind"]),
-                        episode_success=bool(g.attrs["success"]),
-                        episode_length=int(g.attrs["length"]),
-                        name=str(g.attrs.get("name", "")),
-                    )
-                )
+            episodes = tuple(_read_episode(data[f"demo_{i}"], version) for i in range(n))
             return DemoDataset(
-                episodes=tuple(episodes),
+                episodes=episodes,
                 task=json.loads(f.attrs["task"]),
                 seed=int(f.attrs["seed"]),
                 created_by=json.loads(f.attrs["created_by"]),

@@ -33,6 +33,26 @@ EMBED_DTYPE = np.float16
 _CHUNK = 4096
 
 
+def _draw(rng: np.random.Generator, main: np.ndarray, main_t: np.ndarray | None,
+          extra: np.ndarray | None, extra_t: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` rows of one side of a refinement batch and their progress targets: half from
+    ``extra`` (target ``extra_t``) where it is given and non-empty, the rest from ``main``
+    (targets ``main_t``, or 0)."""
+    if extra is not None and len(extra):
+        k = n // 2 if len(main) else n
+        idx = rng.integers(0, len(extra), k)
+        xs: list[np.ndarray] = [extra[idx]]
+        ts: list[np.ndarray] = [np.full(k, extra_t, np.float32)]
+        if n - k:
+            idx = rng.integers(0, len(main), n - k)
+            xs.append(main[idx])
+            ts.append(main_t[idx] if main_t is not None else np.zeros(n - k))
+        return np.concatenate(xs), np.concatenate(ts).astype(np.float32)
+    idx = rng.integers(0, len(main), n)
+    t = main_t[idx] if main_t is not None else np.zeros(n)
+    return main[idx], np.asarray(t, np.float32)
+
+
 class OnlineClassifier:
     """Wraps a :class:`SuccessClassifier` (copied: the caller's stays as it is).
 
@@ -162,27 +182,10 @@ class OnlineClassifier:
             raise ValueError("a progress refinement needs one progress target per "
                              "demonstration frame (pos_target, neg_target)")
         losses = []
-
-        def draw(main: np.ndarray, main_t: np.ndarray | None, extra: np.ndarray | None,
-                 extra_t: float, n: int) -> tuple[np.ndarray, np.ndarray]:
-            if extra is not None and len(extra):
-                k = n // 2 if len(main) else n
-                idx = rng.integers(0, len(extra), k)
-                xs: list[np.ndarray] = [extra[idx]]
-                ts: list[np.ndarray] = [np.full(k, extra_t, np.float32)]
-                if n - k:
-                    idx = rng.integers(0, len(main), n - k)
-                    xs.append(main[idx])
-                    ts.append(main_t[idx] if main_t is not None else np.zeros(n - k))
-                return np.concatenate(xs), np.concatenate(ts).astype(np.float32)
-            idx = rng.integers(0, len(main), n)
-            t = main_t[idx] if main_t is not None else np.zeros(n)
-            return main[idx], np.asarray(t, np.float32)
-
         with torch_threads(self.clf.num_threads):
             for _ in range(s.updates):
-                xp, tp = draw(pos, pos_target, pos_extra, 1.0, half)
-                xn, tn = draw(neg, neg_target, neg_extra, 0.0, half)
+                xp, tp = _draw(rng, pos, pos_target, pos_extra, 1.0, half)
+                xn, tn = _draw(rng, neg, neg_target, neg_extra, 0.0, half)
                 x = np.concatenate([xp, xn])
                 y = np.concatenate([np.ones(half), np.zeros(half)]).astype(np.float32)
                 y = y * (1 - s.label_smoothing) + s.label_smoothing / 2
