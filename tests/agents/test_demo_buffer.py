@@ -155,19 +155,41 @@ def test_a_resumed_run_keeps_its_demonstration_buffer(tmp_path, demos, engine):
     assert after.size() == 300
 
 
-def test_the_bc_term_pulls_the_actor_onto_the_demonstration_actions(demos):
-    """BCSAC (SBX) with a large bc_weight: after 300 updates the actor's deterministic
-    actions on the demonstration states are much nearer the demonstrated ones."""
-    from visreward.agents.bc import BCSAC
+@pytest.mark.parametrize("algo", ["sac", "td3"])
+def test_the_bc_term_pulls_the_actor_onto_the_demonstration_actions(demos, algo):
+    """BCSAC / BCTD3 (SBX) with a large bc_weight: after 300 updates the actor's
+    deterministic actions on the demonstration states are much nearer the demonstrated
+    ones."""
+    from visreward.agents.bc import BCSAC, BCTD3
 
-    spec = RunSpec(task="pendulum", algo="sac", reward="sparse", seed=0, steps=100,
+    model, err = _bc_model(algo, demos, bc_weight=50.0)
+    assert isinstance(model, {"sac": BCSAC, "td3": BCTD3}[algo]) and model.bc_weight == 50.0
+    before = err()
+    model.train(gradient_steps=300, batch_size=32)
+    assert err() < 0.3 * before
+
+
+def test_bc_pretraining_of_a_td3_actor(demos):
+    """clone_actor on SBX's TD3, whose actor is deterministic."""
+    from visreward.agents.bc import clone_actor
+
+    model, err = _bc_model("td3", demos)
+    before = err()
+    stats = clone_actor(model, 300, seed=0)
+    assert err() < 0.3 * before and stats["last_loss"] < stats["first_loss"]
+
+
+def _bc_model(algo, demos, **keys):
+    """An SBX model of ``algo`` on Pendulum with the demonstrations and 60 steps of online
+    data, and its error: the mean squared distance of its deterministic actions on the
+    demonstration states from the demonstrated ones."""
+    spec = RunSpec(task="pendulum", algo=algo, reward="sparse", seed=0, steps=100,
                    engine="sbx", demo_ratio=0.5, demos=demos,
-                   overrides={**TINY["sac"], "learning_starts": 10_000, "bc_weight": 50.0})
-    params = hyperparams("sac", "pendulum", spec.overrides)
-    model = build_model("sac", make_vec_env(spec, 1, None), params, 0, engine="sbx",
+                   overrides={**TINY[algo], "learning_starts": 10_000, **keys})
+    params = hyperparams(algo, "pendulum", spec.overrides)
+    model = build_model(algo, make_vec_env(spec, 1, None), params, 0, engine="sbx",
                         extra={"replay_buffer_class": DemoReplayBuffer,
                                "replay_buffer_kwargs": {"demo_ratio": 0.5}})
-    assert isinstance(model, BCSAC) and model.bc_weight == 50.0
     ld = prepare_learner_demos(spec)
     model.replay_buffer.batch_size = model.batch_size
     model.replay_buffer.set_demos(ld.transitions, ld.rewards)
@@ -178,9 +200,7 @@ def test_the_bc_term_pulls_the_actor_onto_the_demonstration_actions(demos):
         act, _ = model.predict(ld.transitions.obs, deterministic=True)
         return float(((model.policy.scale_action(act) - target) ** 2).mean())
 
-    before = err()
-    model.train(gradient_steps=300, batch_size=32)
-    assert err() < 0.3 * before
+    return model, err
 
 
 def test_bc_pretraining_clones_the_actor_before_rl(tmp_path, demos):
@@ -222,11 +242,11 @@ def test_bc_pretraining_clones_the_actor_before_rl(tmp_path, demos):
      "demo_kinds ['bogus'] are not episode kinds"),
     (["--algo", "sac", "--engine", "sbx", "bc_weight=1"], "needs demo_ratio > 0"),
     (["--algo", "sac", "--demo-ratio", "0.5", "bc_weight=1"],
-     "implemented for sac on engine 'sbx'"),
-    (["--algo", "td3", "--demo-ratio", "0.5", "--engine", "sbx", "bc_weight=1"],
-     "implemented for sac on engine 'sbx'"),
+     "implemented for sac and td3 on engine 'sbx'"),
+    (["--algo", "ddpg", "--demo-ratio", "0.5", "--engine", "sbx", "bc_weight=1"],
+     "implemented for sac and td3 on engine 'sbx'"),
     (["--algo", "sac", "--demo-ratio", "0.5", "bc_pretrain_steps=10"],
-     "implemented for sac on engine 'sbx'"),
+     "implemented for sac and td3 on engine 'sbx'"),
     (["--algo", "sac", "--engine", "sbx", "bc_pretrain_steps=-1"],
      "bc_pretrain_steps must be an integer >= 0, got -1"),
     (["--algo", "sac", "intervene_episodes=5"], "needs demo_ratio > 0"),

@@ -33,12 +33,14 @@ _OWN_KEYS = {"n_envs", "vec_env", "action_noise", "action_noise_std", "reward_sc
              "bc_weight", "bc_qfilter", "bc_pretrain_steps", *INTERVENE_KEYS}
 """``reward_scale``: the training rewards are multiplied by it (not the learning curve's
 oracle returns, nor the evaluation's). ``bc_weight`` (> 0) and ``bc_qfilter``: a
-behaviour-cloning term on the demonstration rows of the actor's batch (SAC on SBX, with
+behaviour-cloning term on the demonstration rows of the actor's batch (SAC, TD3 on SBX, with
 ``demo_ratio`` > 0; :mod:`visreward.agents.bc`). ``bc_pretrain_steps``: gradient steps of
 behaviour cloning on the demonstrations before RL (the same engine and algorithm).
 ``intervene_*``: the scripted expert takes over some early episodes
 (:mod:`visreward.agents.interventions`; off-policy runs with ``demo_ratio`` > 0)."""
 BC_KEYS = ("bc_weight", "bc_qfilter")
+BC_ALGOS = ("sac", "td3")
+"""The algorithms with a BC term and BC pretraining (on SBX: :mod:`visreward.agents.bc`)."""
 VEC_ENVS = ("dummy", "subproc")
 """``vec_env`` values: the envs step in the training process, or each in its own."""
 
@@ -134,9 +136,9 @@ def _check_bc(algo: str, params: dict[str, Any], engine: str) -> None:
     n = params.get("bc_pretrain_steps", 0)
     if not isinstance(n, int) or isinstance(n, bool) or n < 0:
         raise ConfigError(f"bc_pretrain_steps must be an integer >= 0, got {n!r}")
-    if (w or q or n) and (algo, engine) != ("sac", "sbx"):
+    if (w or q or n) and (engine != "sbx" or algo not in BC_ALGOS):
         raise ConfigError(f"bc_weight, bc_qfilter and bc_pretrain_steps are implemented for "
-                          f"sac on engine 'sbx', not {algo} on {engine!r}")
+                          f"{' and '.join(BC_ALGOS)} on engine 'sbx', not {algo} on {engine!r}")
 
 
 def _check_interventions(algo: str, params: dict[str, Any]) -> None:
@@ -156,11 +158,11 @@ def _check_interventions(algo: str, params: dict[str, Any]) -> None:
 
 def model_class(algo: str, engine: str, params: dict[str, Any]) -> Any:
     """The class a run of ``algo`` on ``engine`` with ``params`` trains and loads: the
-    engine's, or :class:`visreward.agents.bc.BCSAC` when ``bc_weight`` > 0."""
+    engine's, or :class:`visreward.agents.bc.BCSAC` / ``BCTD3`` when ``bc_weight`` > 0."""
     if params.get("bc_weight", 0):
-        from visreward.agents.bc import BCSAC
+        from visreward.agents.bc import BCSAC, BCTD3
 
-        return BCSAC
+        return {"sac": BCSAC, "td3": BCTD3}[algo]
     return get_engine(engine).algo_class(algo)
 
 

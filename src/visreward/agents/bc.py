@@ -32,7 +32,7 @@ import flax
 import jax
 import jax.numpy as jnp
 import numpy as np
-from sbx import SAC
+from sbx import SAC, TD3
 
 
 def _bc_error(pi: jax.Array, demo_actions: jax.Array) -> jax.Array:
@@ -41,10 +41,10 @@ def _bc_error(pi: jax.Array, demo_actions: jax.Array) -> jax.Array:
 
 
 def clone_actor(model: Any, steps: int, seed: int) -> dict[str, Any]:
-    """Behaviour-clone ``model``'s actor (SBX SAC) onto its replay buffer's demonstrations:
+    """Behaviour-clone ``model``'s actor (SBX SAC or TD3) onto its replay buffer's demonstrations:
     ``steps`` gradient steps of its own optimiser, each on ``model.batch_size`` rows drawn
     (from ``seed``) with replacement, minimising :func:`_bc_error` of the actor's
-    reparameterised sample. Returns the first and last batches' mean error."""
+    reparameterised sample (TD3: its action). Returns the first and last batches' mean error."""
     rb = model.replay_buffer
     if not getattr(rb, "demo_size", 0):
         raise ValueError("behaviour cloning needs the replay buffer's demonstrations")
@@ -56,6 +56,12 @@ def clone_actor(model: Any, steps: int, seed: int) -> dict[str, Any]:
             "last_loss": round(float(losses[-1]), 6)}
 
 
+def _act(state: Any, params: Any, obs: jax.Array, key: jax.Array) -> jax.Array:
+    """The actor's action: SAC's reparameterised sample, TD3's deterministic output."""
+    out = state.apply_fn(params, obs)
+    return out.sample(seed=key) if hasattr(out, "sample") else out
+
+
 @jax.jit
 def _clone_steps(actor_state: Any, obs: jax.Array, actions: jax.Array, idx: jax.Array,
                  key: jax.Array) -> Any:
@@ -64,8 +70,7 @@ def _clone_steps(actor_state: Any, obs: jax.Array, actions: jax.Array, idx: jax.
         key, noise_key = jax.random.split(key)
 
         def loss(params: flax.core.FrozenDict) -> jax.Array:
-            pi = state.apply_fn(params, obs[rows]).sample(seed=noise_key)
-            return _bc_error(pi, actions[rows]).mean()
+            return _bc_error(_act(state, params, obs[rows], noise_key), actions[rows]).mean()
 
         value, grads = jax.value_and_grad(loss)(state.params)
         return (state.apply_gradients(grads=grads), key), value
@@ -174,3 +179,84 @@ class BCSAC(SAC):
         return (out["qf_state"], out["actor_state"], out["ent_coef_state"], out["key"],
                 (info["actor_loss"], info["qf_loss"], info["ent_coef_loss"],
                  info["ent_coef_value"]))
+
+
+class BCTD3(TD3):
+    """SBX's TD3 whose actor also clones the batch's demonstration actions: its loss
+    -mean Q(s, pi(s)) plus the BC term of :class:`BCSAC` (TD3+BC's form, Fujimoto & Gu
+    2021, on the demonstration rows only; with ``bc_qfilter``, where the critic rates the
+    demonstration action above the actor's)."""
+
+    bc_weight: float = 0.0
+    bc_qfilter: bool = False
+
+    def train(self, gradient_steps: int, batch_size: int) -> None:
+        n_demo = int(getattr(self.replay_buffer, "demo_per_batch", 0))
+        self._train = partial(type(self)._bc_train, n_demo=n_demo,  # type: ignore[method-assign,assignment]
+                              bc_weight=float(self.bc_weight), qfilter=bool(self.bc_qfilter))
+        try:
+            super().train(gradient_steps, batch_size)
+        finally:
+            del self._train
+
+    @staticmethod
+    @partial(jax.jit, static_argnames=["n_demo", "bc_weight", "qfilter"])
+    def update_actor_bc(actor_state: Any, qf_state: Any, observations: jax.Array,
+                        actions: jax.Array, key: jax.Array, n_demo: int, bc_weight: float,
+                        qfilter: bool) -> Any:
+        key, dropout_key = jax.random.split(key)
+
+        def q_min(obs: jax.Array, act: jax.Array) -> jax.Array:
+            q = qf_state.apply_fn(qf_state.params, obs, act, rngs={"dropout": dropout_key})
+            return jnp.min(q, axis=0)
+
+        def actor_loss(params: flax.core.FrozenDict) -> jax.Array:
+            pi = actor_state.apply_fn(params, observations)
+            min_qf_pi = q_min(observations, pi)
+            err = _bc_error(pi[:n_demo], actions[:n_demo])
+            if qfilter:
+                q_demo = q_min(observations[:n_demo], actions[:n_demo])[:, 0]
+                keep = jax.lax.stop_gradient(q_demo > min_qf_pi[:n_demo, 0])
+                err = err * keep.astype(err.dtype)
+            scale = jax.lax.stop_gradient(jnp.abs(min_qf_pi).mean())
+            return -min_qf_pi.mean() + bc_weight * scale * err.mean()
+
+        value, grads = jax.value_and_grad(actor_loss)(actor_state.params)
+        return actor_state.apply_gradients(grads=grads), qf_state, value, key
+
+    @classmethod
+    @partial(jax.jit, static_argnames=["cls", "gradient_steps", "policy_delay",
+                                       "policy_delay_offset", "n_demo", "bc_weight", "qfilter"])
+    def _bc_train(cls, tau: float, gradient_steps: int, data: Any, policy_delay: int,
+                  policy_delay_offset: int, target_policy_noise: float,
+                  target_noise_clip: float, qf_state: Any, actor_state: Any, key: jax.Array,
+                  *, n_demo: int, bc_weight: float, qfilter: bool) -> Any:
+        """SBX TD3's ``_train`` (critic, target and delayed actor updates over the batches
+        of ``data``), the actor's update with the BC term."""
+        batch_size = data.observations.shape[0] // gradient_steps
+        zero = jnp.array(0.0)
+        carry = {"actor_state": actor_state, "qf_state": qf_state, "key": key,
+                 "info": {"actor_loss": zero, "qf_loss": zero}}
+
+        def one_update(i: int, carry: dict[str, Any]) -> dict[str, Any]:
+            def rows(x: jax.Array) -> jax.Array:
+                return jax.lax.dynamic_slice_in_dim(x, i * batch_size, batch_size)
+
+            obs, act = rows(data.observations), rows(data.actions)
+            qf, qf_loss, k = cls.update_critic(
+                carry["actor_state"], carry["qf_state"], obs, act, rows(data.next_observations),
+                rows(data.rewards), rows(data.dones), rows(data.discounts),
+                target_policy_noise, target_noise_clip, carry["key"])
+            qf, a_state = cls.soft_update(tau, qf, carry["actor_state"])
+            a_state, qf, a_loss, k = jax.lax.cond(
+                (policy_delay_offset + i) % policy_delay == 0,
+                lambda a, q, o, x, kk: cls.update_actor_bc(a, q, o, x, kk, n_demo, bc_weight,
+                                                           qfilter),
+                lambda a, q, o, x, kk: (a, q, carry["info"]["actor_loss"], kk),
+                a_state, qf, obs, act, k)
+            return {"actor_state": a_state, "qf_state": qf, "key": k,
+                    "info": {"actor_loss": a_loss, "qf_loss": qf_loss}}
+
+        out = jax.lax.fori_loop(0, gradient_steps, one_update, carry)
+        return (out["qf_state"], out["actor_state"], out["key"],
+                (out["info"]["actor_loss"], out["info"]["qf_loss"]))
