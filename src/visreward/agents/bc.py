@@ -79,22 +79,51 @@ def _clone_steps(actor_state: Any, obs: jax.Array, actions: jax.Array, idx: jax.
     return state, key, losses
 
 
-class BCSAC(SAC):
-    """SBX's SAC whose actor also clones the batch's demonstration actions (see the module
-    docstring). ``bc_weight`` and ``bc_qfilter`` are attributes (saved with the model)."""
+def _min_q(qf_state: Any, dropout_key: jax.Array) -> Any:
+    """(obs, act) -> the critics' minimum, (N, 1)."""
+    def q_min(obs: jax.Array, act: jax.Array) -> jax.Array:
+        q = qf_state.apply_fn(qf_state.params, obs, act, rngs={"dropout": dropout_key})
+        return jnp.min(q, axis=0)
+
+    return q_min
+
+
+def _bc_term(q_min: Any, observations: jax.Array, actions: jax.Array, pi: jax.Array,
+             min_qf_pi: jax.Array, n_demo: int, bc_weight: float, qfilter: bool) -> jax.Array:
+    """The BC term of the module docstring on the first ``n_demo`` rows (with the Q-filter:
+    only where the critic rates the demonstration action above the actor's)."""
+    err = _bc_error(pi[:n_demo], actions[:n_demo])
+    if qfilter:
+        q_demo = q_min(observations[:n_demo], actions[:n_demo])[:, 0]
+        keep = jax.lax.stop_gradient(q_demo > min_qf_pi[:n_demo, 0])
+        err = err * keep.astype(err.dtype)
+    scale = jax.lax.stop_gradient(jnp.abs(min_qf_pi).mean())
+    return bc_weight * scale * err.mean()
+
+
+class _WithBC:
+    """What BCSAC and BCTD3 share: the settings (attributes, saved with the model) and a
+    ``train`` whose engine loop (``self._train``) is, for that call, the class's
+    ``_bc_train`` with them."""
 
     bc_weight: float = 0.0
     bc_qfilter: bool = False
+    replay_buffer: Any
 
     def train(self, gradient_steps: int, batch_size: int) -> None:
         n_demo = int(getattr(self.replay_buffer, "demo_per_batch", 0))
-        # SAC.train calls self._train(...): for this call, the BC variant with its settings
-        self._train = partial(type(self)._bc_train, n_demo=n_demo,  # type: ignore[method-assign,assignment]
-                              bc_weight=float(self.bc_weight), qfilter=bool(self.bc_qfilter))
+        loop = partial(type(self)._bc_train, n_demo=n_demo,  # type: ignore[attr-defined]
+                       bc_weight=float(self.bc_weight), qfilter=bool(self.bc_qfilter))
+        self.__dict__["_train"] = loop  # shadows the class's loop for this call
         try:
-            super().train(gradient_steps, batch_size)
+            super().train(gradient_steps, batch_size)  # type: ignore[misc]
         finally:
-            del self._train
+            del self.__dict__["_train"]
+
+
+class BCSAC(_WithBC, SAC):
+    """SBX's SAC whose actor also clones the batch's demonstration actions (see the module
+    docstring)."""
 
     @staticmethod
     @partial(jax.jit, static_argnames=["n_demo", "bc_weight", "qfilter"])
@@ -102,10 +131,7 @@ class BCSAC(SAC):
                         observations: jax.Array, actions: jax.Array, key: jax.Array,
                         n_demo: int, bc_weight: float, qfilter: bool) -> Any:
         key, dropout_key, noise_key = jax.random.split(key, 3)
-
-        def q_min(obs: jax.Array, act: jax.Array) -> jax.Array:
-            q = qf_state.apply_fn(qf_state.params, obs, act, rngs={"dropout": dropout_key})
-            return jnp.min(q, axis=0)
+        q_min = _min_q(qf_state, dropout_key)
 
         def actor_loss(params: flax.core.FrozenDict) -> tuple[jax.Array, jax.Array]:
             dist = actor_state.apply_fn(params, observations)
@@ -114,13 +140,9 @@ class BCSAC(SAC):
             min_qf_pi = q_min(observations, pi)
             ent_coef_value = ent_coef_state.apply_fn({"params": ent_coef_state.params})
             loss = (ent_coef_value * log_prob - min_qf_pi).mean()
-            err = _bc_error(pi[:n_demo], actions[:n_demo])
-            if qfilter:
-                q_demo = q_min(observations[:n_demo], actions[:n_demo])[:, 0]
-                keep = jax.lax.stop_gradient(q_demo > min_qf_pi[:n_demo, 0])
-                err = err * keep.astype(err.dtype)
-            scale = jax.lax.stop_gradient(jnp.abs(min_qf_pi).mean())
-            return loss + bc_weight * scale * err.mean(), -log_prob.mean()
+            bc = _bc_term(q_min, observations, actions, pi, min_qf_pi, n_demo, bc_weight,
+                          qfilter)
+            return loss + bc, -log_prob.mean()
 
         (loss_value, entropy), grads = jax.value_and_grad(actor_loss, has_aux=True)(
             actor_state.params)
@@ -181,23 +203,10 @@ class BCSAC(SAC):
                  info["ent_coef_value"]))
 
 
-class BCTD3(TD3):
+class BCTD3(_WithBC, TD3):
     """SBX's TD3 whose actor also clones the batch's demonstration actions: its loss
     -mean Q(s, pi(s)) plus the BC term of :class:`BCSAC` (TD3+BC's form, Fujimoto & Gu
-    2021, on the demonstration rows only; with ``bc_qfilter``, where the critic rates the
-    demonstration action above the actor's)."""
-
-    bc_weight: float = 0.0
-    bc_qfilter: bool = False
-
-    def train(self, gradient_steps: int, batch_size: int) -> None:
-        n_demo = int(getattr(self.replay_buffer, "demo_per_batch", 0))
-        self._train = partial(type(self)._bc_train, n_demo=n_demo,  # type: ignore[method-assign,assignment]
-                              bc_weight=float(self.bc_weight), qfilter=bool(self.bc_qfilter))
-        try:
-            super().train(gradient_steps, batch_size)
-        finally:
-            del self._train
+    2021, on the demonstration rows only)."""
 
     @staticmethod
     @partial(jax.jit, static_argnames=["n_demo", "bc_weight", "qfilter"])
@@ -205,21 +214,13 @@ class BCTD3(TD3):
                         actions: jax.Array, key: jax.Array, n_demo: int, bc_weight: float,
                         qfilter: bool) -> Any:
         key, dropout_key = jax.random.split(key)
-
-        def q_min(obs: jax.Array, act: jax.Array) -> jax.Array:
-            q = qf_state.apply_fn(qf_state.params, obs, act, rngs={"dropout": dropout_key})
-            return jnp.min(q, axis=0)
+        q_min = _min_q(qf_state, dropout_key)
 
         def actor_loss(params: flax.core.FrozenDict) -> jax.Array:
             pi = actor_state.apply_fn(params, observations)
             min_qf_pi = q_min(observations, pi)
-            err = _bc_error(pi[:n_demo], actions[:n_demo])
-            if qfilter:
-                q_demo = q_min(observations[:n_demo], actions[:n_demo])[:, 0]
-                keep = jax.lax.stop_gradient(q_demo > min_qf_pi[:n_demo, 0])
-                err = err * keep.astype(err.dtype)
-            scale = jax.lax.stop_gradient(jnp.abs(min_qf_pi).mean())
-            return -min_qf_pi.mean() + bc_weight * scale * err.mean()
+            return -min_qf_pi.mean() + _bc_term(q_min, observations, actions, pi, min_qf_pi,
+                                                n_demo, bc_weight, qfilter)
 
         value, grads = jax.value_and_grad(actor_loss)(actor_state.params)
         return actor_state.apply_gradients(grads=grads), qf_state, value, key
