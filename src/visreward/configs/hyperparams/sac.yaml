@@ -62,10 +62,16 @@ fetch-reach:
 fetch-reach+demos@sbx:
   policy_kwargs: {net_arch: [400, 300], layer_norm: true}
   bc_weight: 5
-# Reacher's: the same LayerNorm critic and BC weight on the tuned Reacher entry. Chosen by
-# the Reacher A/B runs of docs/results/demos-in-learner.md (oracle sparse reward, seed 0,
-# half of every batch from 40 expert + 40 noisy-expert episodes: 100% of the curve's 10
-# episodes at 5k steps, where Fetch's 40 expert + 10 slow-expert mix stayed at 0%).
+# Reacher's: the same LayerNorm critic on the tuned Reacher entry, an actor initialised by
+# 2000 steps of behaviour cloning that acts from the first step, and no BC term. Chosen by
+# the Reacher A/B runs of docs/results/demos-in-learner.md (session 18: oracle sparse
+# reward, seeds 0-2, 10k steps, half of every batch from 40 expert + 40 noisy-expert
+# episodes, 100 test episodes each): 82 / 89 / 86% (mean 85.7%) against 50 / 61 / 77%
+# (62.7%) for the previous entry, which had a BC term of weight 5 and no cloned actor.
+# The BC term kept pulling the actor onto the noisy demonstrations' actions and its curves
+# sagged after their peak; without it they do not. (Fetch's BC term stays: without it
+# Fetch stayed at 0%, with or without the cloned actor.)
 reacher+demos@sbx:
   policy_kwargs: {net_arch: [256, 256], layer_norm: true}
-  bc_weight: 5
+  bc_pretrain_steps: 2000
+  learning_starts: 0
