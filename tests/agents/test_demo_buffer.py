@@ -217,6 +217,8 @@ def test_bc_pretraining_clones_the_actor_before_rl(tmp_path, demos):
     train_run(RunSpec(**kw, steps=100, overrides={**over, "bc_pretrain_steps": 300}), run)
     clone = json.loads((run / "bc_pretrain.json").read_text())
     assert clone["steps"] == 300 and clone["last_loss"] < 0.5 * clone["first_loss"]
+    train = json.loads((run / "train.json").read_text())
+    assert train["wall_s"] >= clone["wall_s"] > 0  # the cloning counts in the wall time
     ld = prepare_learner_demos(RunSpec(**kw, steps=100, overrides=over))
     fresh = _model("sbx", demos, 0.5)
     cloned = SBX.SAC.load(run / "model.zip", device="cpu")

@@ -213,7 +213,8 @@ def _model(spec: RunSpec, out: Path, params: dict[str, Any], venv: Any, resume: 
            verbose: int, refiner: RefinementCallback | None,
            learner_demos: LearnerDemos | None) -> tuple[Any, int, float]:
     """``(model, start_steps, prior_wall_s)``: resumed from the newest sound checkpoint
-    (its curve and health rows past it dropped), else built afresh."""
+    (its curve and health rows past it dropped), else built afresh (``prior_wall_s``: the
+    seconds its actor's behaviour cloning took, if any)."""
     cls = model_class(spec.algo, spec.engine, params)
 
     def load(ref: CheckpointRef) -> Any:
@@ -241,14 +242,17 @@ def _model(spec: RunSpec, out: Path, params: dict[str, Any], venv: Any, resume: 
     )
     if learner_demos is not None:
         attach_demos(model, learner_demos.transitions, learner_demos.rewards)
+    cloned_s = 0.0  # the cloning is part of the run's wall time (and its time to skill)
     if params.get("bc_pretrain_steps"):
         from visreward.agents.bc import clone_actor
 
-        write_json_atomic(out / "bc_pretrain.json",
-                          clone_actor(model, int(params["bc_pretrain_steps"]), spec.seed))
+        t0 = time.perf_counter()
+        stats = clone_actor(model, int(params["bc_pretrain_steps"]), spec.seed)
+        cloned_s = time.perf_counter() - t0
+        write_json_atomic(out / "bc_pretrain.json", {**stats, "wall_s": round(cloned_s, 2)})
     for name in ("curve.csv", "health.csv"):
         (out / name).unlink(missing_ok=True)
-    return model, 0, 0.0
+    return model, 0, cloned_s
 
 
 def _health_callback(spec: RunSpec, out: Path, classifier: FrameClassifier | None,
