@@ -59,13 +59,14 @@ def test_the_scripted_expert_takes_over_and_its_steps_join_the_demonstrations(
 
 
 class Joystick:
-    """A stand-in for a person: pushes +1 (of Pendulum's +-2) every tenth step."""
+    """A stand-in for a person: pushes +3 every tenth step, beyond Pendulum's box of +-2
+    (so it is clipped to +2, which the policy's [-1, 1] units store as 1)."""
 
     def begin(self, env, episode):
         self.episodes = getattr(self, "episodes", 0) + 1
 
     def act(self, env, obs, t):
-        return np.array([1.0], np.float32) if t % 10 == 0 else None
+        return np.array([3.0], np.float32) if t % 10 == 0 else None
 
 
 def test_a_persons_intervener_is_given_to_the_run(tmp_path, demos):  # noqa: F811
@@ -73,5 +74,5 @@ def test_a_persons_intervener_is_given_to_the_run(tmp_path, demos):  # noqa: F81
     res = train_run(_spec(demos, 200), tmp_path / "run", interveners=[joystick])
     assert res["intervention_transitions"] == 20 and joystick.episodes >= 2
     rb = _buffer(tmp_path / "run")
-    np.testing.assert_array_equal(rb.demo_actions[200:], 0.5)
-    assert rb.actions[10, 0, 0] == 0.5 and rb.actions[11, 0, 0] != 0.5
+    np.testing.assert_array_equal(rb.demo_actions[200:], 1.0)
+    assert rb.actions[10, 0, 0] == 1.0 and not np.all(rb.actions[1:10, 0, 0] == 1.0)

@@ -91,8 +91,9 @@ class Intervene(gym.Wrapper):
 
     def step(self, action: Any) -> Any:
         taken = self.intervener.act(self.env, self._obs, self.t)
-        if taken is not None:
-            action = taken
+        if taken is not None:  # into the box, as SB3 clips the policy's own actions
+            space: Any = self.action_space
+            action = taken = np.clip(np.asarray(taken, np.float32), space.low, space.high)
             self.taken += 1
         obs, reward, terminated, truncated, info = self.env.step(action)
         if taken is not None:
