@@ -5,6 +5,7 @@ import pytest
 
 from visreward.errors import ConfigError
 from visreward.study import load_config, parse_config
+from visreward.study.config import PRESETS
 
 from .conftest import cli, mtimes
 
@@ -22,6 +23,8 @@ def test_presets_load():
     assert fetch.demo_ratio == (0.5, 0.0) and fetch.tasks == ("fetch-reach-goal",)
     robot = load_config("robot")
     assert robot.refine == ("off", "vice", "query") and robot.tasks == ("fetch-reach", "reacher")
+    for name in PRESETS:  # every shipped preset validates
+        assert load_config(name).name == name
 
 
 def test_config_errors_name_every_bad_value(tmp_path):

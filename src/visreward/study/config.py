@@ -17,7 +17,8 @@ import yaml
 from visreward.errors import ConfigError, UnknownNameError
 
 PRESETS = ("quick", "reduced", "paper", "robot", "robot-fetch", "robot-fetch-close",
-           "robot-reacher", "robot-reacher-close", "robot-reacher-close-v2")
+           "robot-fetch-close-v2", "robot-reacher", "robot-reacher-close",
+           "robot-reacher-close-v2")
 BACKENDS = ("local", "ray")
 
 

@@ -58,10 +58,15 @@ fetch-reach:
 # docs/results/demos-in-learner.md (Fetch, oracle sparse reward, seed 0, 20k steps, half
 # of every batch from 40 expert + 10 slow-expert episodes): a LayerNorm critic and a
 # behaviour-cloning term of weight 5 on the demonstration rows (SBX only: SB3's SAC has
-# neither, so an SB3 run keeps the task's entry).
+# neither, so an SB3 run keeps the task's entry). Session 18 added an actor initialised by
+# 2000 steps of behaviour cloning that acts from the first step (oracle sparse reward,
+# seeds 0-2, 10k steps, 100 test episodes each): 99 / 96 / 100% (mean 98.3%) and 80% on
+# the curve at 1k steps, against 94 / 78 / 85% (85.7%) and 2k without it.
 fetch-reach+demos@sbx:
   policy_kwargs: {net_arch: [400, 300], layer_norm: true}
   bc_weight: 5
+  bc_pretrain_steps: 2000
+  learning_starts: 0
 # Reacher's: the same LayerNorm critic on the tuned Reacher entry, an actor initialised by
 # 2000 steps of behaviour cloning that acts from the first step, and no BC term. Chosen by
 # the Reacher A/B runs of docs/results/demos-in-learner.md (session 18: oracle sparse

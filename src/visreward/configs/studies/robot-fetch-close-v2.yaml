@@ -1,0 +1,35 @@
+# robot-fetch-close again, with the Fetch demonstration recipe of session 18 (issue 25):
+# the packaged `fetch-reach+demos@sbx` entry keeps its LayerNorm critic and BC term of
+# weight 5 and adds an actor initialised by 2000 steps of behaviour cloning on the
+# demonstrations (`bc_pretrain_steps`) that acts from the first step (`learning_starts:
+# 0`). robot-fetch-close ran the previous entry (no cloned actor): 85.7% with
+# demonstrations.
+#
+# Seeds 4-6: the A/B runs that chose the recipe used seeds 0-2, and the tuning seed 0.
+# Everything else is robot-fetch-close's: view fetch-reach-close, its classifier trained
+# with noisy-expert episodes too, visual-sparse with and without demonstrations, 10k
+# steps, 100 test episodes. Cut for time, as there: the dense oracle (its runs do not
+# render; robot-fetch's 30.0% at 10k), the oracle's sparse reward, visual-dense and TD3.
+name: robot-fetch-close-v2
+tasks: [fetch-reach-close]
+algorithms: [sac]
+rewards: [visual-sparse]
+demo_ratio: [0.5, 0]
+seeds: [4, 5, 6]
+steps: {fetch-reach-close: 10000}
+eval_episodes: 100
+curve_every: 1000
+curve_episodes: 10
+checkpoint_every: 5000
+classifiers: [tcnn]
+reward_classifiers: [tcnn]
+classifier_train: {epochs: 3}
+demos_train: 40
+demos_test: 10
+demos_random: 10
+demos_wander: 10
+demos_slow: 10
+demos_noisy: 40
+backend: local
+workers: 2
+engine: sbx
