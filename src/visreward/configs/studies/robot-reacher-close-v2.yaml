@@ -5,16 +5,15 @@
 # previous entry (BC weight 5, no cloned actor): 57.3% with demonstrations.
 #
 # Seeds 4-6: the A/B runs that chose the recipe used seeds 0-2, and the tuning seed 0.
-# Everything else is robot-reacher-close's: view reacher-close, visual-sparse with and
-# without demonstrations, dense as the oracle's reference, 10k steps, 100 test episodes.
-# Cut for time, as there: the oracle's sparse reward, visual-dense and TD3 (TD3 does not
-# reach 80% on Reacher with the oracle: docs/results/demos-in-learner.md).
+# Everything else is robot-reacher-close's: view reacher-close, 10k steps, 100 test
+# episodes. Unlike robot-reacher-close, every reward arm of issue 25 runs, each with and
+# without demonstrations: the dense and sparse oracles, visual-sparse and visual-dense.
+# Cut: TD3 (it does not reach 80% on Reacher with the oracle: docs/results/demos-in-learner.md).
 name: robot-reacher-close-v2
 tasks: [reacher-close]
 algorithms: [sac]
-rewards: [visual-sparse, dense]
+rewards: [dense, sparse, visual-dense, visual-sparse]
 demo_ratio: [0.5, 0]
-demo_rewards: [visual-sparse]
 demo_kinds: [expert, noisy-expert]
 seeds: [4, 5, 6]
 steps: {reacher-close: 10000}
