@@ -7,13 +7,15 @@
 #
 # Seeds 4-6: the A/B runs that chose the recipe used seeds 0-2, and the tuning seed 0.
 # Everything else is robot-fetch-close's: view fetch-reach-close, its classifier trained
-# with noisy-expert episodes too, visual-sparse with and without demonstrations, 10k
-# steps, 100 test episodes. Cut for time, as there: the dense oracle (its runs do not
-# render; robot-fetch's 30.0% at 10k), the oracle's sparse reward, visual-dense and TD3.
+# with noisy-expert episodes too, 10k steps, 100 test episodes. Rewards: visual-sparse
+# and visual-dense, each with and without demonstrations. Cut for time: the dense oracle
+# (robot-fetch's 30.0% at 10k; the tuned entry 82% at 20k), the oracle's sparse reward
+# (the A/B's 98.3% with demonstrations, 0% without: docs/results/demos-in-learner.md) and
+# TD3 (robot-fetch's header).
 name: robot-fetch-close-v2
 tasks: [fetch-reach-close]
 algorithms: [sac]
-rewards: [visual-sparse]
+rewards: [visual-dense, visual-sparse]
 demo_ratio: [0.5, 0]
 seeds: [4, 5, 6]
 steps: {fetch-reach-close: 10000}
