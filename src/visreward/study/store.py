@@ -76,6 +76,7 @@ class Store:
         *,
         classifier_as: str | None = None,
         resolved: bool = True,
+        hyperparams: dict[str, Any] | None = None,
     ) -> str:
         """Hash of what a run's result depends on: its spec, the resolved hyperparameters
         (the packaged YAML entry with the overrides applied, so an edit of a packaged
@@ -87,7 +88,8 @@ class Store:
         The classifier enters by its file name, not its path, so a study folder keeps its
         finished runs when it moves or is named by another path. ``classifier_as`` and
         ``resolved=False`` give the digests of results stored before those rules (see
-        :meth:`accepts`)."""
+        :meth:`accepts`); ``hyperparams`` stands for today's resolved ones (a stored run's
+        recorded hyperparameters, to check a digest after its packaged entry changed)."""
         import hashlib
 
         from visreward.tasks import get_task
@@ -105,7 +107,8 @@ class Store:
         if rev:  # appended only for revised tasks: older hashes stay valid
             parts.append(rev)
         if resolved:
-            parts.append({"hyperparams": spec.hyperparams()})
+            parts.append({"hyperparams": spec.hyperparams() if hyperparams is None
+                          else hyperparams})
         if spec.refine != "off":  # how the classifier is refined
             from visreward.refine import RefineSettings
 
