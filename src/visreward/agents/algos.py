@@ -133,24 +133,26 @@ def _check_bc(algo: str, params: dict[str, Any], engine: str) -> None:
     q = params.get("bc_qfilter", False)
     if not isinstance(q, bool):
         raise ConfigError(f"bc_qfilter must be true or false, got {q!r}")
-    n = params.get("bc_pretrain_steps", 0)
-    if not isinstance(n, int) or isinstance(n, bool) or n < 0:
-        raise ConfigError(f"bc_pretrain_steps must be an integer >= 0, got {n!r}")
+    n = _count(params, "bc_pretrain_steps")
     if (w or q or n) and (engine != "sbx" or algo not in BC_ALGOS):
         raise ConfigError(f"bc_weight, bc_qfilter and bc_pretrain_steps are implemented for "
                           f"{' and '.join(BC_ALGOS)} on engine 'sbx', not {algo} on {engine!r}")
 
 
+def _count(params: dict[str, Any], key: str) -> int:
+    """``params[key]`` (default 0), refused unless an integer >= 0."""
+    n = params.get(key, 0)
+    if not isinstance(n, int) or isinstance(n, bool) or n < 0:
+        raise ConfigError(f"{key} must be an integer >= 0, got {n!r}")
+    return n
+
+
 def _check_interventions(algo: str, params: dict[str, Any]) -> None:
-    episodes = params.get("intervene_episodes", 0)
-    if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 0:
-        raise ConfigError(f"intervene_episodes must be an integer >= 0, got {episodes!r}")
+    episodes = _count(params, "intervene_episodes")
     share = params.get("intervene_share", 1.0)
     if not isinstance(share, (int, float)) or isinstance(share, bool) or not 0 < share <= 1:
         raise ConfigError(f"intervene_share must be a number in (0, 1], got {share!r}")
-    after = params.get("intervene_after", 0)
-    if not isinstance(after, int) or isinstance(after, bool) or after < 0:
-        raise ConfigError(f"intervene_after must be an integer >= 0, got {after!r}")
+    _count(params, "intervene_after")
     if episodes and not ALGORITHMS.get(algo).off_policy:
         raise ConfigError(f"interventions join the demonstration buffer of an off-policy "
                           f"run, not {algo}'s")

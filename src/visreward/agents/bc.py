@@ -15,12 +15,13 @@ the (gradient-stopped) mean |Q| of the batch, as TD3+BC (Fujimoto & Gu 2021) nor
 its two terms, so that ``bc_weight`` keeps its meaning whatever the reward's scale.
 
 Hyperparameter keys (visreward's own, see :mod:`visreward.agents.algos`): ``bc_weight``
-(> 0 selects this class; SAC on the ``sbx`` engine, with ``demo_ratio`` > 0) and
-``bc_qfilter`` (bool).
+(> 0 selects :class:`BCSAC` or :class:`BCTD3`; SAC or TD3 on the ``sbx`` engine, with
+``demo_ratio`` > 0) and ``bc_qfilter`` (bool).
 
 :func:`clone_actor` (key ``bc_pretrain_steps``) initialises the actor by behaviour cloning
 before RL starts, minimising the same error |a - a_demo|^2 over whole batches of
-demonstrations (any SBX SAC with a demonstration buffer, with or without the BC term).
+demonstrations (an SBX SAC or TD3 with a demonstration buffer, with or without the BC
+term).
 """
 
 from __future__ import annotations

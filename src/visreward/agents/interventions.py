@@ -76,7 +76,7 @@ class Intervene(gym.Wrapper):
     def __init__(self, env: gym.Env, intervener: Intervener) -> None:
         super().__init__(env)
         self.intervener = intervener
-        self.episode, self.t, self.taken = 0, 0, 0
+        self.episode, self.t = 0, 0
         self._obs: Any = None
 
     def skip_episodes(self, n: int) -> None:
@@ -94,7 +94,6 @@ class Intervene(gym.Wrapper):
         if taken is not None:  # into the box, as SB3 clips the policy's own actions
             space: Any = self.action_space
             action = taken = np.clip(np.asarray(taken, np.float32), space.low, space.high)
-            self.taken += 1
         obs, reward, terminated, truncated, info = self.env.step(action)
         if taken is not None:
             info = {**info, "intervention": np.asarray(taken, np.float32)}
