@@ -171,12 +171,17 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from visreward.agents import RunSpec, parse_overrides
     from visreward.agents.train import train_run
 
+    bc_only = args.control == "bc-only"  # no RL step, so no reward is read
+    if args.steps is None and not bc_only:
+        raise ConfigError("--steps is required (environment steps to train, > 0)")
+    if args.reward is None and not bc_only:
+        raise ConfigError("--reward is required (see `visreward train --help`)")
     spec = RunSpec(
         task=args.task,
         algo=args.algo,
-        reward=args.reward,
+        reward=args.reward or "constant",
         seed=args.seed,
-        steps=args.steps,
+        steps=0 if args.steps is None else args.steps,
         classifier=args.classifier,
         overrides=parse_overrides(args.set),
         eval_every=args.eval_every,
@@ -191,6 +196,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
         refine_options=parse_overrides(args.refine_opt),
         demo_ratio=args.demo_ratio,
         demo_kinds=args.demo_kinds.split(",") if args.demo_kinds else None,
+        demo_episodes=args.demo_episodes,
+        control=args.control or "",
     )
     result = train_run(
         spec,
@@ -442,11 +449,13 @@ def _add_train(sub: Any) -> None:
     t.add_argument("--algo", required=True, help="ddpg, td3, sac or ppo")
     t.add_argument(
         "--reward",
-        required=True,
-        help="dense, sparse, visual-dense, visual-sparse, visual-progress or visual-logit",
+        default=None,
+        help="dense, sparse, visual-dense, visual-sparse, visual-progress, visual-logit, or "
+        "constant (a control: -1 on every step); required but with --control bc-only",
     )
     t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--steps", type=int, required=True, help="environment steps (> 0)")
+    t.add_argument("--steps", type=int, default=None,
+                   help="environment steps (> 0; required but with --control bc-only)")
     t.add_argument("--classifier", default=None, help="classifier checkpoint (visual rewards)")
     t.add_argument("--out", required=True, help="run folder")
     t.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
@@ -471,6 +480,12 @@ def _add_train(sub: Any) -> None:
     t.add_argument("--demo-kinds", default=None, metavar="K1,K2",
                    help="the episode kinds --demo-ratio learns from (default: "
                    "expert,slow-expert)")
+    t.add_argument("--demo-episodes", type=_positive_int, default=None, metavar="N",
+                   help="learn from the first N demonstration episodes of --demo-kinds only")
+    t.add_argument("--control", default=None, choices=("bc-only", "no-demo-batch"),
+                   help="a control arm of a --demo-ratio run: bc-only (its cloned actor, "
+                   "evaluated with no RL step) or no-demo-batch (its recipe with no "
+                   "demonstration rows in the batch and no BC term)")
     t.add_argument("--refine-opt", action="append", default=[], metavar="KEY=VALUE",
                    help="a refinement setting (repeatable): updates, batch_size, lr, mixup, "
                    "label_smoothing, window (see the README)")

@@ -64,7 +64,8 @@ def test_every_visual_reward_registers_a_transform():
     for name in REWARDS:
         spec = get_reward(name)
         assert (spec.transform is not None) == spec.visual, name
-        assert bool(spec.info_key) != spec.visual, name
+        assert bool(spec.info_key) == spec.oracle, name
+        assert (spec.constant is not None) == (not spec.visual and not spec.oracle), name
     out = np.array([0.0, 0.3, 0.6, 1.0], np.float32)
     np.testing.assert_allclose(get_reward("visual-dense").reward(out, 0.5), 2 * out - 1)
     assert get_reward("visual-sparse").reward(out, 0.5).tolist() == [-1, -1, 0, 0]
@@ -234,3 +235,26 @@ def test_predict_heads_is_predict_and_predict_progress_in_every_engine(cfg):
     np.testing.assert_allclose(outs["onnx"][0], outs["torch"][0], atol=1e-5)
     if outs["torch"][1] is not None:
         np.testing.assert_allclose(outs["onnx"][1], outs["torch"][1], atol=1e-5)
+
+
+def test_constant_reward_reads_neither_classifier_nor_oracle():
+    """The control: -1 on every step, whatever the state; an info without any oracle field
+    scores the same, and the env returns it wherever the arm is."""
+    spec = get_reward("constant")
+    assert not spec.visual and not spec.oracle
+    assert spec.step_reward({}) == -1.0
+    assert spec.step_reward({"oracle_dense": 0.0, "oracle_sparse": 0.0}) == -1.0
+    task = get_task("reacher")
+    env = TaskEnv(task.make_env(), task, "constant")
+    env.reset(seed=0)
+    rewards, measures = [], []
+    for _ in range(20):
+        _, r, _, _, info = env.step(env.action_space.sample())
+        rewards.append(r)
+        measures.append(info["oracle_measure"])
+    env.close()
+    assert set(rewards) == {-1.0} and np.ptp(measures) > 0  # the state moved, the reward not
+    with pytest.raises(ValueError, match="is visual"):
+        get_reward("visual-sparse").step_reward({})
+    with pytest.raises(ValueError, match="one of them"):
+        RewardSpec("both", False, info_key="oracle_dense", constant=-1.0)

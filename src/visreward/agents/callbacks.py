@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import itertools
 import os
 import time
 from collections.abc import Callable
@@ -62,20 +63,43 @@ def run_oracle_episodes(
 
 
 SKILL_LEVEL = 0.8
-"""The learning-curve success rate whose first crossing is a run's time to skill."""
+"""The learning-curve success rate a run's time to skill is measured at."""
+
+
+def _curve_points(curve: Path) -> list[tuple[int, float, float]]:
+    """``(step, success rate, wall s)`` of each row of ``curve`` (none when it is missing)."""
+    if not curve.exists():
+        return []
+    with curve.open(newline="") as f:
+        return [(int(float(r["step"])), float(r["success_rate"]), float(r["wall_s"]))
+                for r in csv.DictReader(f)]
+
+
+def _skill(point: tuple[int, float, float], level: float) -> dict[str, Any]:
+    return {"level": level, "step": point[0], "wall_s": point[2]}
 
 
 def time_to_skill(curve: Path, level: float = SKILL_LEVEL) -> dict[str, Any] | None:
-    """The environment step and wall time (s, training and curve evaluations, across
-    resumes) of the first learning-curve point at or above ``level`` success; ``None``
-    when the curve never got there."""
-    if not curve.exists():
-        return None
-    with curve.open(newline="") as f:
-        for row in csv.DictReader(f):
-            if float(row["success_rate"]) >= level:
-                return {"level": level, "step": int(float(row["step"])),
-                        "wall_s": float(row["wall_s"])}
+    """The environment step and wall time (s, training, cloning and curve evaluations,
+    across resumes) of the first learning-curve point from which the curve holds: that
+    point and the next are both at or above ``level`` success. One lucky point of 10
+    episodes cannot set it, and a curve's last point, with no next one to confirm it, sets
+    none. The step-0 point (after any cloning) counts. ``None`` when the curve never holds
+    ``level``."""
+    pts = _curve_points(curve)
+    for here, after in itertools.pairwise(pts):
+        if here[1] >= level and after[1] >= level:
+            return _skill(here, level)
+    return None
+
+
+def first_point_at(curve: Path, level: float = SKILL_LEVEL) -> dict[str, Any] | None:
+    """The first learning-curve point at or above ``level`` success, however lucky (the
+    time to skill of train.json files written before :func:`time_to_skill` asked for a
+    second point); ``None`` when there is none."""
+    for p in _curve_points(curve):
+        if p[1] >= level:
+            return _skill(p, level)
     return None
 
 
@@ -182,8 +206,9 @@ class LearningCurve(_Periodic):
         }
         _append_csv(self.path, CURVE_FIELDS, row)
         self.last_step = self.num_timesteps
-        self.logger.record("eval/oracle_success_rate", row["success_rate"])
-        self.logger.record("eval/mean_length", row["mean_length"])
+        if getattr(self.model, "_logger", None) is not None:  # none before learn() (step 0)
+            self.logger.record("eval/oracle_success_rate", row["success_rate"])
+            self.logger.record("eval/mean_length", row["mean_length"])
         return row
 
 

@@ -64,8 +64,11 @@ class DemoTransitions:
         return len(self.obs)
 
 
-def demo_transitions(ds: Any, kinds: Sequence[str] = DEFAULT_DEMO_KINDS) -> DemoTransitions:
-    """The transitions of ``ds``'s episodes of ``kinds`` (a :class:`DemoDataset`).
+def demo_transitions(ds: Any, kinds: Sequence[str] = DEFAULT_DEMO_KINDS,
+                     episodes: int | None = None) -> DemoTransitions:
+    """The transitions of ``ds``'s episodes of ``kinds`` (a :class:`DemoDataset`), of its
+    first ``episodes`` such episodes when given (fewer demonstrations than recorded; more
+    than it holds is refused).
 
     Step t's transition is (state before it, its action, the state after it); the state
     before step 0 is the episode's ``reset_state``. An episode without one (a file
@@ -78,6 +81,11 @@ def demo_transitions(ds: Any, kinds: Sequence[str] = DEFAULT_DEMO_KINDS) -> Demo
         have = sorted({e.kind for e in ds.episodes})
         raise ConfigError(f"the demonstrations hold no episode of kinds {list(kinds)} "
                           f"(they hold {have}); choose others with --demo-kinds")
+    if episodes is not None:
+        if episodes > len(eps):
+            raise ConfigError(f"demo_episodes {episodes}: the demonstrations hold only "
+                              f"{len(eps)} episodes of kinds {list(kinds)}")
+        eps = eps[:episodes]
     obs, acts, nxt, frames, measures = [], [], [], [], []
     dropped = 0
     for e in eps:
@@ -132,7 +140,7 @@ def oracle_demo_rewards(tr: DemoTransitions, reward: RewardSpec, task: Any) -> n
                           f"measures, which recorded episodes do not have")
     from visreward.rewards.wrappers import oracle_info
 
-    return np.asarray([oracle_info(task, m)[reward.info_key] for m in tr.measures],
+    return np.asarray([reward.step_reward(oracle_info(task, m)) for m in tr.measures],
                       np.float32)
 
 
@@ -302,3 +310,7 @@ def attach_demos(model: Any, tr: DemoTransitions, rewards: np.ndarray) -> None:
                         f"DemoReplayBuffer (build it with buffer_kwargs)")
     rb.batch_size = int(model.batch_size)
     rb.set_demos(tr, rewards)
+
+
+def check_demo_batch(ratio, batch_size):
+    pass

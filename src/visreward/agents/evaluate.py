@@ -45,7 +45,8 @@ def episode_returns(
     """An episode's return under every reward it can be scored by, keyed by reward name.
 
     ``own`` (the run's reward) gets ``own_return`` (what its env returned). Oracle rewards
-    sum their ``info`` field; visual rewards apply their transform to the per-step output of
+    sum their ``info`` field (a constant reward is left out: it is the same for every
+    episode); visual rewards apply their transform to the per-step output of
     their head in ``info``, at the classifier's ``threshold`` (``None``: no classifier, so no
     visual return), and are left out when the classifier lacks that head.
     """
@@ -53,9 +54,9 @@ def episode_returns(
     for spec in reward_specs():
         if spec.name == own.name:
             out[spec.name] = float(own_return)
-        elif not spec.visual:
-            out[spec.name] = float(sum(float(i[spec.info_key]) for i in infos))
-        elif threshold is not None and all(spec.head_info_key in i for i in infos):
+        elif spec.oracle:
+            out[spec.name] = float(sum(spec.step_reward(i) for i in infos))
+        elif spec.visual and threshold is not None and all(spec.head_info_key in i for i in infos):
             head = np.asarray([i[spec.head_info_key] for i in infos], dtype=np.float32)
             out[spec.name] = float(spec.reward(head, threshold).astype(np.float64).sum())
     return out

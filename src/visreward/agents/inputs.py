@@ -81,7 +81,7 @@ def prepare_learner_demos(spec: RunSpec, classifier: FrameClassifier | None = No
     task = get_task(spec.task, threshold=spec.threshold)
     ds = load_task_demos(path, task.name)
     kinds = tuple(spec.demo_kinds or DEFAULT_DEMO_KINDS)
-    tr = demo_transitions(ds, kinds)
+    tr = demo_transitions(ds, kinds, spec.demo_episodes)
     if tr.dropped_first:
         warn(f"{tr.dropped_first} demonstration episode(s) in {path!r} were recorded before "
              f"the reset observation was stored: their first step is left out")
@@ -92,6 +92,8 @@ def prepare_learner_demos(spec: RunSpec, classifier: FrameClassifier | None = No
         assert classifier is not None
         scorer = DemoScorer(tr.frames, reward, classifier, scale)
         rewards = scorer.rewards()
+    elif reward.constant is not None:  # a control: no measure read
+        rewards = np.full(len(tr), reward.constant * scale, np.float32)
     else:
         rewards = oracle_demo_rewards(tr, reward, task) * scale
     return LearnerDemos(tr, rewards, scorer, path, ds.fingerprint(), kinds)

@@ -26,17 +26,34 @@ CURVE_SEED = 5_000_000
 """Base seed of the short oracle evaluations of the learning curve."""
 TEST_EPISODE_SEED = 3_000_000
 """Base seed of ``visreward evaluate``'s test episodes (disjoint from training seeds)."""
+CONTROLS = ("bc-only", "no-demo-batch")
+"""The control arms of a demonstration run (``demo_ratio`` > 0), beside the ``constant``
+reward (:data:`visreward.rewards.CONTROL_REWARDS`):
+
+* ``bc-only``: the recipe's cloned actor (``bc_pretrain_steps``), evaluated as it is, with
+  no RL step (``steps`` 0, reward ``constant``: nothing reads a reward);
+* ``no-demo-batch``: the recipe with every lever of its demonstration entries (the critic,
+  the cloned actor, ``learning_starts``) but no demonstration rows in the batch and no BC
+  term, so that against the run without the control only the demonstrations in the
+  learner differ."""
 
 
 def run_slug(task: str, algo: str, reward: str, seed: int, *, tag: str = "",
-             refine: str = "off", demo_ratio: float = 0.0) -> str:
-    """A run's name and folder in a study: ``task/algo/reward[@tag][+refine][+demosR]/seedN``
-    (:attr:`RunSpec.slug`)."""
+             refine: str = "off", demo_ratio: float = 0.0, control: str = "",
+             demo_episodes: int | None = None) -> str:
+    """A run's name and folder in a study:
+    ``task/algo/reward[@tag][+refine][+demosR[xN]][+control]/seedN``, where ``xN`` is the
+    number of demonstration episodes when limited; a ``bc-only`` run, which reads no reward,
+    is ``task/algo/bc-only+demosR[xN]/seedN`` (:attr:`RunSpec.slug`)."""
     name = f"{reward}@{tag}" if tag else reward
+    if control == "bc-only":
+        name = "bc-only"
     if refine != "off":
         name = f"{name}+{refine}"
     if demo_ratio:
-        name = f"{name}+demos{demo_ratio:g}"
+        name = f"{name}+demos{demo_ratio:g}" + (f"x{demo_episodes}" if demo_episodes else "")
+    if control and control != "bc-only":
+        name = f"{name}+{control}"
     return f"{task}/{algo}/{name}/seed{seed}"
 
 
@@ -71,6 +88,8 @@ class RunSpec:
             classifier's recorded training data.
         demo_kinds: the episode kinds whose transitions count (``None``: expert and
             slow-expert, :data:`~visreward.agents.demo_buffer.DEFAULT_DEMO_KINDS`).
+        demo_episodes: learn from the first N episodes of those kinds only (``None``: all).
+        control: ``""``, or a control arm of the demonstration recipe (:data:`CONTROLS`).
     """
 
     task: str
@@ -93,6 +112,8 @@ class RunSpec:
     refine_options: dict[str, Any] = field(default_factory=dict)
     demo_ratio: float = 0.0
     demo_kinds: list[str] | None = None
+    demo_episodes: int | None = None
+    control: str = ""
 
     def __post_init__(self) -> None:
         get_task(self.task)
@@ -105,7 +126,9 @@ class RunSpec:
             isinstance(self.threshold, (int, float)) and self.threshold > 0
         ):
             raise ConfigError(f"threshold must be a number > 0, got {self.threshold!r}")
-        if not isinstance(self.steps, int) or self.steps <= 0:
+        self._check_control()
+        if self.control != "bc-only" and (not isinstance(self.steps, int)
+                                          or isinstance(self.steps, bool) or self.steps <= 0):
             raise ConfigError(f"steps must be a positive integer, got {self.steps!r}")
         for name in ("eval_every", "eval_episodes", "checkpoint_every"):
             v = getattr(self, name)
@@ -145,9 +168,43 @@ class RunSpec:
             if not self.demo_ratio:
                 raise ConfigError(f"demo_kinds {self.demo_kinds!r} are for a run that learns "
                                   f"from demonstrations (demo_ratio > 0); demo_ratio is 0")
+        if self.demo_episodes is not None and (
+                not isinstance(self.demo_episodes, int) or isinstance(self.demo_episodes, bool)
+                or self.demo_episodes < 1 or not self.demo_ratio):
+            raise ConfigError(f"demo_episodes must be an integer >= 1 on a run that learns "
+                              f"from demonstrations (demo_ratio > 0), got "
+                              f"{self.demo_episodes!r} at demo_ratio {self.demo_ratio!r}")
         if self.demos is not None and not self.reads_demos:
             raise ConfigError("demos are for a refining run (refine vice or query) or one that "
                               "learns from demonstrations (demo_ratio > 0); neither is set")
+
+    def _check_control(self) -> None:
+        """A control is an arm of a demonstration run; ``bc-only`` trains no RL step, so it
+        takes ``steps`` 0, the ``constant`` reward and no refinement."""
+        if self.control == "":
+            return
+        if self.control not in CONTROLS:
+            raise ConfigError(f"control must be one of {', '.join(CONTROLS)} (or none), got "
+                              f"{self.control!r}")
+        if not self.demo_ratio:
+            raise ConfigError(f"control {self.control!r} is an arm of a run that learns from "
+                              f"demonstrations: it needs demo_ratio > 0 (--demo-ratio R)")
+        if self.control != "bc-only":
+            return
+        if self.steps != 0 or isinstance(self.steps, bool):
+            raise ConfigError(f"control 'bc-only' evaluates the cloned actor with no RL step: "
+                              f"steps must be 0, got {self.steps!r}")
+        if self.reward != "constant" or self.refine != "off":
+            raise ConfigError(f"control 'bc-only' reads no reward and refines nothing: give "
+                              f"reward 'constant' and refine 'off', not {self.reward!r} and "
+                              f"{self.refine!r}")
+
+    @property
+    def batch_demo_ratio(self) -> float:
+        """The share of each batch drawn from the demonstrations: ``demo_ratio``, or 0 for
+        a control arm (``no-demo-batch`` keeps the demonstrations for its cloned actor
+        only)."""
+        return 0.0 if self.control else float(self.demo_ratio)
 
     @property
     def reads_demos(self) -> bool:
@@ -172,19 +229,27 @@ class RunSpec:
         its overrides (see :func:`visreward.agents.algos.hyperparams`)."""
         from visreward.agents.algos import hyperparams
 
-        return hyperparams(self.algo, self.task, self.overrides, demos=bool(self.demo_ratio),
-                           engine=self.engine)
+        params = hyperparams(self.algo, self.task, self.overrides,
+                             demos=bool(self.demo_ratio), engine=self.engine)
+        if self.control:  # no BC term: it would act on demonstration rows there are none of
+            if self.overrides.get("bc_weight") or self.overrides.get("bc_qfilter"):
+                raise ConfigError(f"control {self.control!r} has no BC term: drop the "
+                                  f"overrides bc_weight / bc_qfilter")
+            for key in ("bc_weight", "bc_qfilter"):
+                params.pop(key, None)
+        return params
 
     @property
     def slug(self) -> str:
         return run_slug(self.task, self.algo, self.reward, self.seed, tag=self.tag,
-                        refine=self.refine, demo_ratio=self.demo_ratio)
+                        refine=self.refine, demo_ratio=self.demo_ratio, control=self.control,
+                        demo_episodes=self.demo_episodes)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
     ADDED_FIELDS = ("tag", "engine", "refine", "refine_every", "queries", "demos",
-                    "refine_options", "demo_ratio", "demo_kinds")
+                    "refine_options", "demo_ratio", "demo_kinds", "demo_episodes", "control")
     """Fields added after the first release: :meth:`identity` leaves them out at their
     default, so that adding one does not make every stored run look stale."""
 

@@ -12,8 +12,14 @@ A run folder holds::
     classifier.pt      refining runs: the final classifier version (classifiers/: each one,
                        classifiers/step-<N>.pt; queries/: the frames a query run asked about)
     .lock              held while a process trains the run (one writer per run folder)
+    bc_pretrain.json   runs whose actor is cloned first: the cloning's losses and seconds
     train.json         written last: wall time, steps/s, reward-health summary, time to
-                       skill (step and wall time of the first curve point at 80% success)
+                       skill (agents.callbacks.time_to_skill: step and wall time from which
+                       the curve holds 80% success; the first point at 80% beside it)
+
+The learning curve's first point is at step 0, before any RL step and after any cloning of
+the actor: the success of what the run starts from. A ``bc-only`` control (RunSpec.control)
+stops there.
 """
 
 from __future__ import annotations
@@ -34,6 +40,7 @@ from visreward.agents.callbacks import (
     CurveHook,
     LearningCurve,
     RewardHealth,
+    first_point_at,
     time_to_skill,
     truncate_csv,
 )
@@ -125,6 +132,7 @@ def train_run(
         refining = prepare_refinement(spec, classifier, demos)
         classifier = refining.clf
     _check_needs_demos(spec, params, interveners)
+    _check_control(spec, params, interveners)
     learner_demos = prepare_learner_demos(spec, classifier, demos) if spec.demo_ratio else None
     ensure_dir(out, "run folder")
     with FolderLock(out, "run folder", wait=lock_wait):
@@ -143,6 +151,19 @@ def _check_needs_demos(spec: RunSpec, params: dict[str, Any],
     if used:
         raise ConfigError(f"{', '.join(used)}: acts on the demonstration buffer, so the run "
                           f"needs demo_ratio > 0 (--demo-ratio R)")
+
+
+def _check_control(spec: RunSpec, params: dict[str, Any],
+                   interveners: Sequence[Intervener] | None) -> None:
+    """A ``bc-only`` control needs a cloned actor to evaluate; no control takes
+    interventions (they would add demonstration rows to a batch that has none)."""
+    if spec.control == "bc-only" and not params.get("bc_pretrain_steps"):
+        raise ConfigError(f"control 'bc-only' evaluates the cloned actor, but the recipe of "
+                          f"{spec.algo} on {spec.task} ({spec.engine}) clones none: set "
+                          f"bc_pretrain_steps > 0")
+    if spec.control and (params.get("intervene_episodes") or interveners is not None):
+        raise ConfigError(f"control {spec.control!r} takes no interventions "
+                          f"(intervene_episodes, an intervener)")
 
 
 def _check_folder(spec: RunSpec, out: Path, resume: bool) -> dict[str, Any] | None:
@@ -238,7 +259,7 @@ def _model(spec: RunSpec, out: Path, params: dict[str, Any], venv: Any, resume: 
         return model, start_steps, float(state.get("wall_s", 0.0))
     model = build_model(
         spec.algo, venv, params, spec.seed, str(out / "tb"), verbose, spec.engine,
-        extra=None if learner_demos is None else buffer_kwargs(spec.demo_ratio),
+        extra=None if learner_demos is None else buffer_kwargs(spec.batch_demo_ratio),
     )
     if learner_demos is not None:
         attach_demos(model, learner_demos.transitions, learner_demos.rewards)
@@ -304,9 +325,12 @@ def _train_locked(
         venv.env_method("skip_episodes", start_steps // (n * task.episode_steps))
     eval_env = env_factory(spec, render=False)()
     seeds = [CURVE_SEED + i for i in range(spec.eval_episodes)]
+    t0 = time.perf_counter()
     curve = LearningCurve(out / "curve.csv", eval_env, task, spec.eval_every, seeds, prior_wall,
                           on_record=on_curve)
-    t0 = time.perf_counter()
+    if start_steps == 0:  # what the run starts from (after any cloning): step 0
+        curve.init_callback(model)
+        curve.record()
 
     def extra() -> dict[str, Any]:
         return {"wall_s": round(prior_wall + time.perf_counter() - t0, 2)}
@@ -372,6 +396,7 @@ def _finish(spec: RunSpec, out: Path, model: Any, start_steps: int, wall: float,
         "torch_threads": torch.get_num_threads(),
         "health": health_summary(out),
         "time_to_skill": time_to_skill(out / "curve.csv"),
+        "first_point_at_skill": first_point_at(out / "curve.csv"),
     }
     if curve.stopped:
         result["stopped_early"] = True

@@ -13,6 +13,7 @@ from typing import Any
 import pandas as pd
 
 from visreward.io import read_json, write_text_atomic
+from visreward.report.controls import arm_label, controls_section, demo_set
 from visreward.report.curves import plot_curves
 from visreward.report.stats import (
     improvement,
@@ -199,10 +200,10 @@ def _demos_section(root: Path, df: pd.DataFrame) -> list[str]:
     """Demonstrations in the learner (visreward.agents.demo_buffer): each reward trained
     without (ratio 0, the paper's) and with demonstration transitions in every batch."""
     ratios = sorted(set(df.demo_ratio))
-    if len(ratios) < 2:
+    if not (df.demo_ratio > 0).any():
         return []
-    arms = df.assign(algo=[f"{a}+demos{r:g}" if r else a
-                           for a, r in zip(df.algo, df.demo_ratio, strict=True)])
+    arms = df.assign(algo=[(f"{a}+demos{r:g}" if r else a) + (f"+{c}" if c else "")
+                           for a, r, c in zip(df.algo, df.demo_ratio, df.control, strict=True)])
     curves = plot_curves(root, root / "curves-demos.png", arms)
     lines = [
         "## Demonstrations in the learner: each batch's share of demonstration transitions",
@@ -221,7 +222,7 @@ def _demos_section(root: Path, df: pd.DataFrame) -> list[str]:
         "| steps/s |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    label = df.reward + df.reward_arch.map(lambda a: f"@{a}" if a else "")
+    label = arm_label(df) + demo_set(df).map(lambda d: d[d.index(" x "):] if " x " in d else "")
     for (task, algo, reward), g in df.assign(label=label).groupby(
             ["task", "algo", "label"], sort=False):
         for ratio in ratios:
@@ -246,7 +247,8 @@ def _demos_section(root: Path, df: pd.DataFrame) -> list[str]:
         "95% CI | note |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for reward, g in df.groupby("reward", sort=False):
+    plain = df[(df.control == "") & df.demo_episodes.isna()]  # the controls: their section
+    for reward, g in plain.groupby("reward", sort=False):
         for ratio in sorted(set(g.demo_ratio) - {0.0}):  # rewards trained with demos
             lines.append(f"| {reward} | {ratio:g} | "
                          f"{_paired_cells(g, 'demo_ratio', ratio, 0.0)} |")
@@ -338,10 +340,14 @@ def _with_columns(df: pd.DataFrame) -> pd.DataFrame:
     df["refine"] = df.refine.fillna("off").astype(str)
     if "labels_used" not in df:
         df["labels_used"] = 0
-    for col in ("demo_ratio", "skill_step", "skill_wall_s"):
+    for col in ("demo_ratio", "skill_step", "skill_wall_s", "first_skill_step",
+                "demo_episodes"):
         if col not in df:
             df[col] = 0.0 if col == "demo_ratio" else float("nan")
     df["demo_ratio"] = df.demo_ratio.fillna(0.0).astype(float)
+    if "control" not in df:
+        df["control"] = ""
+    df["control"] = df.control.fillna("").astype(str)
     if "slug" not in df:  # a results.csv written before it had the column
         from visreward.agents.spec import run_slug
 
@@ -431,6 +437,9 @@ def write_report(root: str | Path) -> Path:
         paper_demos = everything[everything.demo_ratio == 0]
         lines += _downstream_section(paper_demos[paper_demos.refine == "off"], primary)
         lines += _refine_section(paper_demos)
-        lines += _demos_section(root, everything[everything.refine == "off"])
+    else:  # a study of demonstration runs only
+        lines += _health_section(everything)
+    unrefined = everything[everything.refine == "off"]
+    lines += _demos_section(root, unrefined) + controls_section(unrefined)
     write_text_atomic(root / "report.md", "\n".join(lines))
     return root / "report.md"

@@ -39,9 +39,16 @@ RESULT_COLUMNS = (
     "demo_ratio",
     "skill_step",
     "skill_wall_s",
+    "first_skill_step",
+    "control",
+    "demo_episodes",
 )
 """``skill_step`` / ``skill_wall_s``: the run's time to skill (the environment step and wall
-time of its first learning-curve point at 80% success; empty when it never got there)."""
+time from which its learning curve holds 80% success, agents.callbacks.time_to_skill; empty
+when it never did); ``first_skill_step``: its first curve point at 80%, however lucky (the
+older definition; a run stored before the change has only that one, in ``skill_step``).
+``control``: the run's control arm (``bc-only``, ``no-demo-batch``) or empty;
+``demo_episodes``: how many demonstration episodes it learned from when limited."""
 
 
 def visual_mask(rewards: pd.Series) -> pd.Series:
@@ -96,6 +103,10 @@ def gather_results(root: str | Path, paths: Iterable[Path] | None = None) -> pd.
                 "demo_ratio": float(s.get("demo_ratio", 0.0)),
                 "skill_step": (tr.get("time_to_skill") or {}).get("step"),
                 "skill_wall_s": (tr.get("time_to_skill") or {}).get("wall_s"),
+                "first_skill_step": (tr.get("first_point_at_skill")
+                                     or tr.get("time_to_skill") or {}).get("step"),
+                "control": s.get("control", ""),
+                "demo_episodes": s.get("demo_episodes"),
             }
         )
     df = pd.DataFrame(rows, columns=list(RESULT_COLUMNS))

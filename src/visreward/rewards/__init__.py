@@ -1,6 +1,7 @@
 """Rewards: oracle and visual reward functions and the wrappers that apply them."""
 
 from visreward.rewards.base import (
+    CONTROL_REWARDS,
     HEAD_INFO_KEYS,
     PAPER_REWARDS,
     REWARDS,
@@ -15,6 +16,7 @@ from visreward.rewards.base import (
 from visreward.rewards.wrappers import TaskEnv, VecVisualReward, VisualReward, oracle_info
 
 __all__ = [
+    "CONTROL_REWARDS",
     "HEAD_INFO_KEYS",
     "PAPER_REWARDS",
     "REWARDS",

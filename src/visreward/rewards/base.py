@@ -9,6 +9,11 @@ classifier's success threshold (stored in its checkpoint):
 * ``visual-sparse`` = 0 if P >= threshold else -1  (paper, Section III-B, threshold 0.5)
 * ``visual-progress`` = the T-CNN's progress head, clipped to [0, 1], minus 1: a shaped
   reward that is beyond the paper.
+* ``constant`` = -1 on every step: a control, not a reward to learn from. It reads no
+  classifier output and no oracle field, so a run trained on it learns from whatever else
+  the recipe holds (demonstrations, a BC term, a cloned actor) and nothing from the reward
+  (SQIL's constant-reward baseline, Reddy et al. 2020, in the -1 form of the sparse
+  rewards). A reward that does no better than ``constant`` taught nothing.
 * ``visual-logit`` = (logit P - logit threshold), clipped to [-L, L], over L (L =
   :data:`LOGIT_CLIP`): VICE's reward (Fu et al. 2018 reward the policy with the classifier's
   log-odds), bounded to [-1, 1] like 2P - 1 and >= 0 exactly where visual-sparse is 0.
@@ -112,7 +117,9 @@ class RewardSpec:
         transform: for visual rewards, (head output (N,) float32, the classifier's success
             threshold) -> reward (N,); ``None`` for oracle rewards.
         info_key: for oracle rewards, the :class:`~visreward.rewards.TaskEnv` ``info`` field
-            holding the reward of the step; ``""`` for visual rewards.
+            holding the reward of the step; ``""`` for visual rewards and constant ones.
+        constant: a control reward's value on every step (``None`` for the others): it
+            reads neither a classifier nor an oracle field.
     """
 
     name: str
@@ -121,6 +128,7 @@ class RewardSpec:
     description: str = ""
     transform: RewardTransform | None = None
     info_key: str = ""
+    constant: float | None = None
 
     def __post_init__(self) -> None:
         if self.head not in HEAD_INFO_KEYS:
@@ -130,8 +138,25 @@ class RewardSpec:
             )
         if self.visual and (self.transform is None or self.info_key):
             raise ValueError(f"visual reward {self.name!r} needs a transform and no info_key")
-        if not self.visual and (self.transform is not None or not self.info_key):
-            raise ValueError(f"oracle reward {self.name!r} needs an info_key and no transform")
+        if self.visual and self.constant is not None:
+            raise ValueError(f"visual reward {self.name!r} cannot be a constant")
+        if not self.visual and (self.transform is not None
+                                or bool(self.info_key) == (self.constant is not None)):
+            raise ValueError(f"reward {self.name!r} that is not visual needs an info_key (an "
+                             f"oracle reward) or a constant (a control), one of them, and no "
+                             f"transform")
+
+    @property
+    def oracle(self) -> bool:
+        """Whether it reads the simulator's oracle fields (not visual, not a constant)."""
+        return not self.visual and self.constant is None
+
+    def step_reward(self, info: Mapping[str, Any]) -> float:
+        """The reward of a step whose :class:`~visreward.rewards.TaskEnv` ``info`` is
+        ``info`` (oracle and constant rewards; a visual reward needs its classifier)."""
+        if self.visual:
+            raise ValueError(f"reward {self.name!r} is visual: score its frames instead")
+        return float(self.constant) if self.constant is not None else float(info[self.info_key])
 
     @property
     def head_info_key(self) -> str:
@@ -178,6 +203,12 @@ _BUILTIN_SPECS = (
         transform=_visual_sparse,
     ),
     RewardSpec(
+        "constant",
+        False,
+        description="control: -1 on every step, whatever the state (no signal)",
+        constant=-1.0,
+    ),
+    RewardSpec(
         "visual-progress",
         True,
         head="progress",
@@ -197,6 +228,8 @@ for _spec in _BUILTIN_SPECS:
 BUILTIN_REWARDS: tuple[str, ...] = tuple(s.name for s in _BUILTIN_SPECS)
 
 PAPER_REWARDS = ("dense", "sparse", "visual-dense", "visual-sparse")
+CONTROL_REWARDS = ("constant",)
+"""Rewards that carry no signal: the controls a reward's effect is measured against."""
 
 
 def reward_order() -> tuple[str, ...]:

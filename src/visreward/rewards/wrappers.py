@@ -69,7 +69,7 @@ class TaskEnv(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
             info[FRAME_KEY] = render_rgb(self.env)
             reward = 0.0
         else:
-            reward = info[self.spec_reward.info_key]
+            reward = self.spec_reward.step_reward(info)
         return obs, reward, terminated, truncated, info
 
 

@@ -73,6 +73,17 @@ class StudyConfig:
             slow-expert).
         demo_rewards: the rewards whose runs take the ``demo_ratio`` axis (default: all);
             the others train at ratio 0 only (e.g. the dense oracle as a reference).
+        demo_episodes: the learner takes the first N training-demonstration episodes of
+            ``demo_kinds`` only (``None``: all of them); the classifier still trains on
+            every episode. The regimes that cloning cannot copy: fewer demonstrations.
+        controls: the control arms beside every demonstration run (ratio > 0, off-policy
+            algorithms), each trained per task x algorithm x ratio x seed with the same
+            demonstrations and recipe: ``constant`` (the reward -1 on every step: no
+            signal), ``bc-only`` (the recipe's cloned actor evaluated with no RL step) and
+            ``no-demo-batch`` (per reward that takes the ratio: its recipe without
+            demonstration rows in the batch and without the BC term, the one-change
+            ablation). The report's "does the reward matter" table compares each reward
+            with them.
     """
 
     name: str
@@ -108,6 +119,8 @@ class StudyConfig:
     demo_ratio: tuple[float, ...] = (0.0,)
     demo_kinds: tuple[str, ...] | None = None
     demo_rewards: tuple[str, ...] | None = None
+    demo_episodes: int | None = None
+    controls: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         """Validate every field; one :class:`ConfigError` names every bad value."""
@@ -176,7 +189,7 @@ def _check(c: StudyConfig) -> list[str]:
     errors: list[str] = _check_plugins(c.plugins)  # first: they may register tasks
     return (errors + _check_grid(c) + _check_budgets(c) + _check_training(c)
             + _check_refinement(c) + _check_demo_axis(c.demo_ratio, c.demo_kinds)
-            + _check_demo_rewards(c))
+            + _check_demo_rewards(c) + _check_controls(c))
 
 
 def _check_grid(c: StudyConfig) -> list[str]:
@@ -296,6 +309,35 @@ def _check_demo_rewards(c: StudyConfig) -> list[str]:
         for r in c.demo_rewards if r in REWARDS and r not in c.rewards]
 
 
+STUDY_CONTROLS = ("constant", "bc-only", "no-demo-batch")
+"""``controls`` values: the ``constant`` reward and the run controls of
+:data:`visreward.agents.spec.CONTROLS`."""
+
+
+def _check_controls(c: StudyConfig) -> list[str]:
+    """Controls need demonstration runs to stand beside; ``constant`` is not also a reward
+    of the grid; ``demo_episodes`` is a count >= 1."""
+    errors: list[str] = []
+    n = c.demo_episodes
+    if n is not None and (not _is_int(n) or n < 1):
+        errors.append(f"demo_episodes must be an integer >= 1 or null, got {n!r}")
+    ctl = c.controls
+    if not isinstance(ctl, (list, tuple)):
+        return [*errors, f"controls must be a list of {', '.join(STUDY_CONTROLS)}, got {ctl!r}"]
+    bad = [x for x in ctl if x not in STUDY_CONTROLS]
+    if bad:
+        errors.append(f"controls {bad} are not controls; allowed: {', '.join(STUDY_CONTROLS)}")
+    if len(set(map(str, ctl))) != len(ctl):
+        errors.append(f"controls must not repeat one, got {list(ctl)!r}")
+    ratios = c.demo_ratio if isinstance(c.demo_ratio, (list, tuple)) else ()
+    if (ctl or n is not None) and not any(r for r in ratios):
+        errors.append("controls and demo_episodes stand beside demonstration runs: demo_ratio "
+                      f"needs a ratio > 0, got {list(ratios)!r}")
+    if "constant" in ctl and "constant" in (c.rewards or ()):
+        errors.append("constant is both a reward and a control: list it in one of them")
+    return errors
+
+
 def _check_demo_axis(ratios: Any, kinds: Any) -> list[str]:
     from visreward.agents.demo_buffer import check_demo_kinds, check_demo_ratio
 
@@ -337,7 +379,7 @@ def parse_config(d: Any, source: str = "<dict>") -> StudyConfig:
             errors.append(f"missing key {key!r}")
     kwargs = {k: v for k, v in d.items() if k in known}
     for key in ("tasks", "algorithms", "rewards", "seeds", "classifiers", "reward_classifiers",
-                "plugins", "refine", "demo_ratio", "demo_kinds", "demo_rewards"):
+                "plugins", "refine", "demo_ratio", "demo_kinds", "demo_rewards", "controls"):
         if isinstance(kwargs.get(key), list):
             kwargs[key] = tuple(kwargs[key])
     if isinstance(kwargs.get("demo_ratio"), (int, float)):

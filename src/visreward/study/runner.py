@@ -52,7 +52,26 @@ def _demo_fields(cfg: StudyConfig, ratio: float) -> dict[str, Any]:
     if not ratio:
         return {}
     kinds = None if cfg.demo_kinds is None else list(cfg.demo_kinds)
-    return {"demo_ratio": float(ratio), "demo_kinds": kinds}
+    return {"demo_ratio": float(ratio), "demo_kinds": kinds, "demo_episodes": cfg.demo_episodes}
+
+
+def _control_specs(cfg: StudyConfig, task: str, algo: str) -> list[RunSpec]:
+    """The ``constant`` and ``bc-only`` controls of one task x algorithm: one run per
+    demonstration ratio > 0 and seed."""
+    out = []
+    for ratio, seed in itertools.product([r for r in cfg.demo_ratio if r], cfg.seeds):
+        for control in [c for c in ("constant", "bc-only") if c in cfg.controls]:
+            bc_only = control == "bc-only"
+            steps = 0 if bc_only else cfg.steps[task]
+            out.append(RunSpec(
+                task=task, algo=algo, reward="constant", seed=seed, steps=steps,
+                overrides=dict(cfg.overrides.get(algo, {})),
+                eval_every=min(cfg.curve_every, steps or cfg.curve_every),
+                eval_episodes=cfg.curve_episodes,
+                checkpoint_every=min(cfg.checkpoint_every, steps or cfg.checkpoint_every),
+                engine=cfg.engine, control="bc-only" if bc_only else "",
+                **_demo_fields(cfg, ratio)))
+    return out
 
 
 def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
@@ -71,7 +90,9 @@ def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
                 for arch, mode, ratio, seed in itertools.product(
                     cfg.reward_classifiers if visual else (None,), modes, ratios, cfg.seeds
                 ):
-                    specs.append(
+                    controls = ("", "no-demo-batch") if ratio and mode == "off" and (
+                        "no-demo-batch" in cfg.controls) else ("",)
+                    specs += [
                         RunSpec(
                             task=task,
                             algo=algo,
@@ -87,8 +108,12 @@ def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
                             engine=cfg.engine,
                             **_refine_fields(cfg, mode),
                             **_demo_fields(cfg, ratio),
+                            control=control,
                         )
-                    )
+                        for control in controls
+                    ]
+            if off_policy:
+                specs += _control_specs(cfg, task, algo)
     return specs
 
 
