@@ -268,3 +268,55 @@ def test_a_results_csv_without_slugs_gets_the_run_specs_slugs(store):
                    classifier="c.pt", tag="tcnn", refine="vice").slug
     assert want == "pendulum/sac/visual-dense@tcnn+vice/seed0"
     assert f"| {want} |" in text
+
+
+def _control_run(root, t, arm, s, sr, control="", reward=None):
+    slug = {"bc-only": "bc-only+demos0.5", "no-demo-batch": f"{reward}+demos0.5+no-demo-batch"
+            }.get(control, f"{arm}+demos0.5")
+    d = root / "runs" / t / "sac" / slug / f"seed{s}"
+    d.mkdir(parents=True)
+    reward = reward or arm
+    visual = get_reward(reward).visual
+    (d / "result.json").write_text(json.dumps({
+        "spec": {"task": t, "algo": "sac", "reward": reward, "seed": s, "steps": 1000,
+                 "demo_ratio": 0.5, "control": control,
+                 "classifier": f"x/{t}-tcnn.pt" if visual else None},
+        "train": {"steps": 1000, "wall_s": 60.0, "steps_per_s": 10.0,
+                  "health": {"agreement": 0.99, "exploitation_suspected": False}
+                  if visual else {}},
+        "eval": {"success_rate": sr, "mean_episode_length": 50, "test_ms_per_step": 1.0}}))
+
+
+def test_the_controls_table_says_whether_the_reward_beats_constant_and_bc_only(tmp_path):
+    """A study of demonstration runs only, with the controls: per task each reward against
+    constant and bc-only (rliable's POI over seeds, scipy's Wilcoxon), and the one-change
+    ablation against its no-demo-batch arm."""
+    seeds = range(6)
+    for s in seeds:
+        _control_run(tmp_path, "reacher", "visual-sparse", s, 0.8 + 0.01 * s)
+        _control_run(tmp_path, "reacher", "constant", s, 0.02 * s)
+        _control_run(tmp_path, "reacher", "bc-only", s, 0.85 + 0.01 * s, control="bc-only",
+                     reward="constant")
+        _control_run(tmp_path, "reacher", "x", s, 0.1 + 0.01 * s, control="no-demo-batch",
+                     reward="visual-sparse")
+    text = write_report(tmp_path).read_text()
+    section = text.split("## Does the reward matter?")[1]
+    rows = {line.split("|")[5].strip(): [c.strip() for c in line.split("|")[1:-1]]
+            for line in section.splitlines() if line.startswith("| reacher | sac |")}
+    vs_constant = next(r for r in section.splitlines()
+                       if "| visual-sparse@tcnn | constant |" in r).split("|")[1:-1]
+    cells = [c.strip() for c in vs_constant]
+    p = stats.wilcoxon([0.8 + 0.01 * s for s in seeds], [0.02 * s for s in seeds]).pvalue
+    assert cells[5] == "6" and cells[6] == "82.5" and cells[7] == "5.0"
+    assert float(cells[8]) == pytest.approx(p, abs=5e-4)
+    assert float(cells[9]) == 1.0 and cells[11] == "yes"
+    vs_bc = next(r for r in section.splitlines() if "| visual-sparse@tcnn | bc-only |" in r)
+    poi = float(vs_bc.split("|")[10])
+    assert poi < 0.1 and "| no |" in vs_bc  # the clone did better: no claim
+    ablation = next(r for r in section.splitlines()
+                    if "| visual-sparse@tcnn+no-demo-batch |" in r)
+    assert "| 82.5 | 12.5 |" in ablation
+    assert rows  # and the arms' own table lists every arm
+    arms = text.split("## Demonstrations in the learner")[1].split("## Does")[0]
+    for arm in ("bc-only", "constant", "visual-sparse@tcnn", "visual-sparse@tcnn+no-demo-batch"):
+        assert f"| reacher | sac | {arm} | 0.5 |" in arms, arm

@@ -313,3 +313,33 @@ def test_demo_ratio_is_an_axis_of_the_off_policy_runs_of_the_demo_rewards(tmp_pa
                      "pendulum/ppo/sparse/seed0"]
     with pytest.raises(ConfigError, match="demo_rewards: 'visual-dense' is not one of rewards"):
         parse_config({**cfg.to_dict(), "demo_rewards": ["visual-dense"]})
+
+
+def test_controls_stand_beside_every_demonstration_run(tmp_path):
+    """controls: a constant and a bc-only run per task x algorithm x ratio > 0 x seed
+    (off-policy only), a no-demo-batch twin of each reward run at ratio > 0; the learner's
+    demo_episodes in every demonstration run's slug."""
+    from visreward.study.runner import run_specs
+    from visreward.study.store import Store
+
+    ok = {"name": "x", "tasks": ["pendulum"], "algorithms": ["sac", "ppo"],
+          "rewards": ["sparse"], "seeds": [0], "steps": {"pendulum": 10},
+          "demo_ratio": [0.5, 0], "demo_episodes": 2,
+          "controls": ["constant", "bc-only", "no-demo-batch"]}
+    specs = run_specs(parse_config(ok), Store(tmp_path))
+    assert [s.slug for s in specs] == [
+        "pendulum/sac/sparse+demos0.5x2/seed0",
+        "pendulum/sac/sparse+demos0.5x2+no-demo-batch/seed0",
+        "pendulum/sac/sparse/seed0",
+        "pendulum/sac/constant+demos0.5x2/seed0",
+        "pendulum/sac/bc-only+demos0.5x2/seed0",
+        "pendulum/ppo/sparse/seed0"]
+    bc = specs[4]
+    assert bc.steps == 0 and bc.control == "bc-only" and bc.reward == "constant"
+    assert specs[3].steps == 10 and specs[3].control == ""
+    for bad, message in (({"demo_ratio": [0]}, "needs a ratio > 0"),
+                         ({"controls": ["bogus"]}, "are not controls; allowed: constant"),
+                         ({"rewards": ["sparse", "constant"]}, "both a reward and a control"),
+                         ({"demo_episodes": 0}, "demo_episodes must be an integer >= 1")):
+        with pytest.raises(ConfigError, match=message):
+            parse_config({**ok, **bad})
