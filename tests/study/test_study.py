@@ -334,12 +334,19 @@ def test_controls_stand_beside_every_demonstration_run(tmp_path):
         "pendulum/sac/constant+demos0.5x2/seed0",
         "pendulum/sac/bc-only+demos0.5x2/seed0",
         "pendulum/ppo/sparse/seed0"]
+    two = run_specs(parse_config({**ok, "rewards": ["sparse", "dense"],
+                                  "control_rewards": ["dense"]}), Store(tmp_path))
+    assert [s.slug for s in two if s.control == "no-demo-batch"] == [
+        "pendulum/sac/dense+demos0.5x2+no-demo-batch/seed0"]
     bc = specs[4]
     assert bc.steps == 0 and bc.control == "bc-only" and bc.reward == "constant"
     assert specs[3].steps == 10 and specs[3].control == ""
     for bad, message in (({"demo_ratio": [0]}, "needs a ratio > 0"),
                          ({"controls": ["bogus"]}, "are not controls; allowed: constant"),
                          ({"rewards": ["sparse", "constant"]}, "both a reward and a control"),
-                         ({"demo_episodes": 0}, "demo_episodes must be an integer >= 1")):
+                         ({"demo_episodes": 0}, "demo_episodes must be an integer >= 1"),
+                         ({"control_rewards": ["dense"]}, "'dense' is not one of rewards"),
+                         ({"controls": ["constant"], "control_rewards": ["sparse"]},
+                          "which controls does not list")):
         with pytest.raises(ConfigError, match=message):
             parse_config({**ok, **bad})

@@ -84,6 +84,8 @@ class StudyConfig:
             demonstration rows in the batch and without the BC term, the one-change
             ablation). The report's "does the reward matter" table compares each reward
             with them.
+        control_rewards: the rewards that get a ``no-demo-batch`` arm (default: every
+            reward that takes the ``demo_ratio`` axis).
     """
 
     name: str
@@ -121,6 +123,7 @@ class StudyConfig:
     demo_rewards: tuple[str, ...] | None = None
     demo_episodes: int | None = None
     controls: tuple[str, ...] = ()
+    control_rewards: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         """Validate every field; one :class:`ConfigError` names every bad value."""
@@ -335,6 +338,15 @@ def _check_controls(c: StudyConfig) -> list[str]:
                       f"needs a ratio > 0, got {list(ratios)!r}")
     if "constant" in ctl and "constant" in (c.rewards or ()):
         errors.append("constant is both a reward and a control: list it in one of them")
+    if c.control_rewards is not None:
+        from visreward.rewards import REWARDS
+
+        errors += _names("control_rewards", c.control_rewards, REWARDS)
+        errors += [f"control_rewards: {r!r} is not one of rewards {list(c.rewards)}"
+                   for r in c.control_rewards if r in REWARDS and r not in c.rewards]
+        if "no-demo-batch" not in ctl:
+            errors.append("control_rewards name the rewards of the no-demo-batch control, "
+                          "which controls does not list")
     return errors
 
 
@@ -379,7 +391,7 @@ def parse_config(d: Any, source: str = "<dict>") -> StudyConfig:
             errors.append(f"missing key {key!r}")
     kwargs = {k: v for k, v in d.items() if k in known}
     for key in ("tasks", "algorithms", "rewards", "seeds", "classifiers", "reward_classifiers",
-                "plugins", "refine", "demo_ratio", "demo_kinds", "demo_rewards", "controls"):
+                "plugins", "refine", "demo_ratio", "demo_kinds", "demo_rewards", "controls", "control_rewards"):
         if isinstance(kwargs.get(key), list):
             kwargs[key] = tuple(kwargs[key])
     if isinstance(kwargs.get("demo_ratio"), (int, float)):

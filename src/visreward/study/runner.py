@@ -91,7 +91,9 @@ def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
                     cfg.reward_classifiers if visual else (None,), modes, ratios, cfg.seeds
                 ):
                     controls = ("", "no-demo-batch") if ratio and mode == "off" and (
-                        "no-demo-batch" in cfg.controls) else ("",)
+                        "no-demo-batch" in cfg.controls) and (
+                        cfg.control_rewards is None or reward in cfg.control_rewards
+                    ) else ("",)
                     specs += [
                         RunSpec(
                             task=task,

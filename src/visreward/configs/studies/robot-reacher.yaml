@@ -5,8 +5,10 @@
 # demonstrations' transitions: its 40 expert and 40 noisy-expert episodes (`demo_kinds`).
 # Reacher's slow-expert episodes scale a computed-torque law down to a weak controller, so
 # they are left out; noisy-expert episodes show the approach from many nearby states
-# (behaviour cloning alone on them: 35% success against 0% on the experts alone,
-# docs/results/demos-in-learner.md). The packaged `reacher+demos@sbx` entry of
+# (behaviour cloning alone on 200 expert + 50 noisy-expert episodes: 35% success, against
+# 0% on 40 experts alone and 15% on 200; docs/results/demos-in-learner.md. The 40 + 40 mix
+# of this study was not cloned alone when it was chosen; its bc-only control is in
+# docs/results/controls.md). The packaged `reacher+demos@sbx` entry of
 # configs/hyperparams/sac.yaml adds a LayerNorm critic and a behaviour-cloning term.
 #
 # View: reacher (the paper's top-down view): through it the classifier called 0.2% of the
