@@ -41,6 +41,14 @@ class CheckpointError(VisrewardError):
     """A classifier checkpoint is corrupt, foreign, or does not match its use."""
 
 
+class CheckpointMismatch(VisrewardError):
+    """A run's checkpoint is whole but cannot resume this run (it was written by another
+    kind of run: e.g. it lacks the demonstrations or the refinement state this one needs).
+    A ``load`` callback of :func:`visreward.agents.checkpoints.load_latest` raises it; the
+    resume stops with it instead of setting the checkpoint aside as damaged and starting
+    over."""
+
+
 class SetupError(VisrewardError):
     """The installation cannot run visreward (e.g. an incompatible MuJoCo)."""
 

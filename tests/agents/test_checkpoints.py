@@ -2,15 +2,18 @@
 
 import json
 import os
+import pickle
 import shutil
 import subprocess
 import sys
 import time
+import zipfile
 
 import pytest
 
-from visreward.agents.checkpoints import KEEP, checkpoints
+from visreward.agents.checkpoints import KEEP, checkpoints, load_latest, save_checkpoint
 from visreward.agents.train import train_run
+from visreward.errors import CheckpointMismatch
 from visreward.locks import FolderLock, LockedError
 
 from .test_agents import tiny_spec
@@ -48,7 +51,7 @@ def test_damaged_checkpoint_falls_back_to_the_older_one(tmp_path):
     assert [p.name.split("-")[1] for p in (out / "checkpoints" / "damaged").iterdir()] == [
         "000000300"]
     steps = [int(r.split(",")[0]) for r in (out / "curve.csv").read_text().split()[1:]]
-    assert steps == [100, 200, 300, 400]
+    assert steps == [0, 100, 200, 300, 400]  # the step-0 point, then one per 100 steps
 
 
 def test_a_pair_from_different_steps_is_refused(tmp_path):
@@ -64,6 +67,75 @@ def test_a_pair_from_different_steps_is_refused(tmp_path):
     (new / "state.json").write_text(json.dumps(state))
     res = train_run(tiny_spec("sac", steps=400), out, resume=True)
     assert res["resumed_from"] == 200
+
+
+class _Model:
+    """What save_checkpoint and load_latest need of a model: a step count and a save."""
+
+    replay_buffer = None
+
+    def __init__(self, step):
+        self.num_timesteps = step
+
+    def save(self, path):
+        path.write_bytes(b"weights")
+
+
+def _two_checkpoints(tmp_path):
+    folder = tmp_path / "checkpoints"
+    for step in (100, 200):
+        save_checkpoint(_Model(step), folder)
+    return folder
+
+
+def test_a_checkpoint_of_another_kind_of_run_is_an_error_not_damage(tmp_path):
+    """A whole checkpoint that its load refuses (CheckpointMismatch, e.g. one without the
+    demonstrations this run needs) stops the resume with an error naming it and why; it is
+    neither moved to damaged/ nor skipped for the older one."""
+    folder = _two_checkpoints(tmp_path)
+    tried = []
+
+    def load(ref):
+        tried.append(ref.step)
+        raise CheckpointMismatch("its replay buffer holds no demonstration transitions")
+
+    with pytest.raises(CheckpointMismatch, match=r"step-000000200 cannot resume this run: "
+                       r"its replay buffer holds no demonstration transitions"):
+        load_latest(folder, load, log=tried.append)
+    assert tried == [200]
+    assert [r.step for r in checkpoints(folder)] == [200, 100]
+    assert not (folder / "damaged").exists()
+
+
+@pytest.mark.parametrize("error", [
+    pickle.UnpicklingError("pickle data was truncated"), EOFError("Ran out of input"),
+    zipfile.BadZipFile("File is not a zip file"), ValueError("model.zip is at step 3"),
+    OSError("Input/output error")])
+def test_an_unreadable_checkpoint_falls_back_to_the_older_one(tmp_path, error):
+    folder = _two_checkpoints(tmp_path)
+    logged = []
+
+    def load(ref):
+        if ref.step == 200:
+            raise error
+        return _Model(ref.step)
+
+    model, state = load_latest(folder, load, log=logged.append)
+    assert model.num_timesteps == state["num_timesteps"] == 100
+    assert [p.name[:len("step-000000200")] for p in (folder / "damaged").iterdir()] == [
+        "step-000000200"]
+    assert len(logged) == 1 and str(error) in logged[0]
+
+
+def test_a_bug_in_the_load_is_not_taken_for_a_damaged_checkpoint(tmp_path):
+    folder = _two_checkpoints(tmp_path)
+
+    def load(ref):
+        raise TypeError("load() got an unexpected keyword argument")
+
+    with pytest.raises(TypeError):
+        load_latest(folder, load, log=lambda msg: None)
+    assert not (folder / "damaged").exists()
 
 
 def test_run_folder_lock_names_its_holder_and_is_taken_over_when_it_dies(tmp_path):

@@ -1,7 +1,9 @@
 """Demonstrations in the learner (visreward.agents.demo_buffer, .bc): real Pendulum demos,
 real SB3 and SBX models, a real tiny classifier."""
 
+import importlib.util
 import pickle
+from types import SimpleNamespace
 
 import gymnasium as gym
 import numpy as np
@@ -10,7 +12,13 @@ import pytest
 from visreward.agents import RunSpec
 from visreward.agents.algos import build_model, hyperparams
 from visreward.agents.checkpoints import checkpoints
-from visreward.agents.demo_buffer import DemoReplayBuffer, demo_transitions
+from visreward.agents.demo_buffer import (
+    DemoReplayBuffer,
+    DemoTransitions,
+    attach_demos,
+    check_demo_batch,
+    demo_transitions,
+)
 from visreward.agents.inputs import prepare_learner_demos
 from visreward.agents.spec import load_classifier, make_vec_env
 from visreward.agents.train import train_run
@@ -24,7 +32,10 @@ from visreward.tasks import get_task
 from ..refine.test_refine import demo_clf  # noqa: F401  (the shared fixture)
 from .test_agents import TINY
 
-SBX = pytest.importorskip("sbx", reason="the sbx engine is installed by scripts/setup.sh")
+needs_sbx = pytest.mark.skipif(importlib.util.find_spec("sbx") is None,
+                               reason="the sbx engine is installed by scripts/setup.sh")
+"""For the SBX tests only: the SB3 ones run without it."""
+ENGINES = ["sb3", pytest.param("sbx", marks=needs_sbx)]
 
 
 @pytest.fixture(scope="module")
@@ -49,6 +60,8 @@ def test_the_reset_observation_is_recorded_and_read_back(demos):
     np.testing.assert_allclose(tr.obs[0], first.reset_state, rtol=1e-6)
     np.testing.assert_allclose(tr.obs[1:100], first.states[:99], rtol=1e-6)
     np.testing.assert_allclose(tr.next_obs[:100], first.states, rtol=1e-6)
+    np.testing.assert_array_equal(tr.actions[:100], first.actions)
+    np.testing.assert_array_equal(tr.actions[100:], ds.episodes[1].actions)
     np.testing.assert_array_equal(tr.frames[:100], first.frames)
 
 
@@ -61,6 +74,7 @@ def test_a_file_without_reset_observations_loses_each_first_step(demos):
     tr = demo_transitions(old, ["expert"])
     assert len(tr) == 198 and tr.dropped_first == 2
     np.testing.assert_allclose(tr.obs[0], ds.episodes[0].states[0], rtol=1e-6)
+    np.testing.assert_array_equal(tr.actions[:99], ds.episodes[0].actions[1:])
 
 
 def _model(engine, demos, ratio, batch=32):
@@ -80,7 +94,7 @@ def _model(engine, demos, ratio, batch=32):
     return model
 
 
-@pytest.mark.parametrize("engine", ["sb3", "sbx"])
+@pytest.mark.parametrize("engine", ENGINES)
 def test_every_gradient_steps_batch_holds_the_share_of_demonstrations(demos, engine):
     """SB3 samples a batch per gradient step, SBX all of a train call's batches at once:
     either way each batch of 32 rows starts with round(0.25 * 32) = 8 demonstration rows
@@ -102,6 +116,114 @@ def test_every_gradient_steps_batch_holds_the_share_of_demonstrations(demos, eng
     assert is_demo[:, :8].all() and not is_demo[:, 8:].any()
 
 
+def _small_buffer(ratio=0.25, batch=8, demos=10, size=64, n_envs=1):
+    """A DemoReplayBuffer on a 3-d observation box and Pendulum's action box [-2, 2], with
+    ``demos`` recorded rows whose observations start at 1000 + i and whose rewards are 10 + i
+    (so a sampled row names the stored row it came from)."""
+    rb = DemoReplayBuffer(size, gym.spaces.Box(-np.inf, np.inf, (3,), np.float32),
+                          gym.spaces.Box(-2.0, 2.0, (1,), np.float32), device="cpu",
+                          n_envs=n_envs, demo_ratio=ratio, batch_size=batch)
+    i = np.arange(demos, dtype=np.float32)
+    rb.set_demos(DemoTransitions(obs=np.stack([1000 + i, i, i], 1),
+                                 actions=(i % 5 - 2)[:, None] * 0.9,
+                                 next_obs=np.stack([2000 + i, i, i], 1),
+                                 frames=np.zeros((demos, 2, 2, 3), np.uint8), measures=None,
+                                 episodes=1, dropped_first=0),
+                 10 + i)
+    return rb
+
+
+def _add(rb, k, reward, done=0.0, intervention=None):
+    """One online step of every env (observations k), ``intervention``: {env: action}."""
+    n = rb.n_envs
+    infos = [{} if i not in (intervention or {}) else {"intervention": intervention[i]}
+             for i in range(n)]
+    rb.add(np.full((n, 3), k, np.float32), np.full((n, 3), k + 0.5, np.float32),
+           np.zeros((n, 1), np.float32), np.full(n, reward, np.float32), np.full(n, done),
+           infos)
+
+
+def test_a_sampled_batchs_demonstration_rows_carry_what_was_stored():
+    """Each demonstration row of a batch is one stored row whole: its reward, action and
+    next observation, and done 0 (a time-out bootstraps), beside online rows that ended
+    their episode (done 1) with reward -5."""
+    rb = _small_buffer()
+    for k in range(20):
+        _add(rb, k, reward=-5.0, done=1.0)
+    out = rb.sample(64)  # 8 batches of 2 demonstration rows and 6 online ones
+    obs, rew, done = out.observations.numpy(), out.rewards.numpy()[:, 0], out.dones.numpy()[:, 0]
+    is_demo = (obs[:, 0] >= 1000).reshape(8, 8)
+    assert is_demo[:, :2].all() and not is_demo[:, 2:].any()
+    demo = is_demo.reshape(-1)
+    row = (obs[demo, 0] - 1000).astype(int)
+    np.testing.assert_array_equal(rew[demo], rb.demo_rewards[row])
+    np.testing.assert_array_equal(rew[demo], 10 + row)
+    np.testing.assert_array_equal(out.actions.numpy()[demo], rb.demo_actions[row])
+    np.testing.assert_array_equal(out.next_observations.numpy()[demo, 0], 2000 + row)
+    assert (done[demo] == 0).all() and (done[~demo] == 1).all() and (rew[~demo] == -5).all()
+
+
+@pytest.mark.parametrize("ratio, batch, message", [
+    (0.001, 256, r"demo_ratio 0.001 at batch size 256 gives round\(0.256\) = 0 "
+                 r"demonstration rows.*at least 1/256 = 0.00390625"),
+    (0.999, 256, r"demo_ratio 0.999 at batch size 256 gives 256 demonstration rows of 256, "
+                 r"no online row.*at most 255/256 = 0.99609375"),
+    (0.5, 1, r"demo_ratio 0.5 at batch size 1: a batch of 1 cannot hold both"),
+])
+def test_a_ratio_that_leaves_a_side_of_the_batch_empty_is_refused(ratio, batch, message):
+    """With bc_weight > 0 a batch without demonstration rows makes the BC term the mean of
+    none (NaN); a batch without online rows learns from the demonstrations only."""
+    with pytest.raises(ConfigError, match=message):
+        check_demo_batch(ratio, batch)
+
+
+@pytest.mark.parametrize("ratio, batch", [(0.0, 256), (1 / 256, 256), (255 / 256, 256),
+                                          (0.5, 2), (0.25, 32)])
+def test_ratios_that_give_both_sides_rows_pass(ratio, batch):
+    check_demo_batch(ratio, batch)
+
+
+def test_the_buffer_refuses_a_mix_with_an_empty_side():
+    """The second line of defence: attach_demos and sample refuse such a ratio too."""
+    rb = _small_buffer(ratio=0.01, batch=8)
+    _add(rb, 0, reward=0.0)
+    with pytest.raises(ConfigError, match=r"demo_ratio 0\.01 at batch size 8"):
+        rb.sample(8)
+    tr = DemoTransitions(obs=rb.demo_obs, actions=np.zeros((10, 1), np.float32),
+                         next_obs=rb.demo_next_obs, frames=np.zeros((10, 2, 2, 3), np.uint8),
+                         measures=None, episodes=1, dropped_first=0)
+    model = SimpleNamespace(replay_buffer=_small_buffer(ratio=0.999), batch_size=256)
+    with pytest.raises(ConfigError, match=r"demo_ratio 0\.999 at batch size 256"):
+        attach_demos(model, tr, np.zeros(10, np.float32))
+
+
+def test_intervention_rows_are_rescored_with_their_online_copies():
+    """Rows an intervener took over (env 1 at steps 1 and 4 of a 4-slot ring) sit in the
+    demonstrations and in the online buffer; after a relabelling of the online buffer,
+    set_demo_rewards gives them their online copies' new rewards. The step-1 row's slot was
+    overwritten at step 5: it keeps the reward it had."""
+    rb = _small_buffer(size=8, n_envs=2)  # 8 rows: 4 slots of 2 envs
+    for k in range(6):
+        _add(rb, k, reward=-1.0 - k, intervention={1: np.array([1.0])} if k in (1, 4) else None)
+    assert rb.demo_size == 12
+    np.testing.assert_array_equal(rb.demo_obs[10:, 0], [1, 4])
+    rb.rewards[:] = np.arange(8, dtype=np.float32).reshape(4, 2)  # the refinement's relabel
+    rb.set_demo_rewards(np.full(10, 7.0, np.float32))
+    np.testing.assert_array_equal(rb.demo_rewards[:10], 7.0)
+    assert rb.demo_rewards[11] == rb.rewards[0, 1] == 1.0  # step 4 is in slot 0
+    assert rb.demo_rewards[10] == -2.0  # step 1's slot holds step 5 now
+    restored = pickle.loads(pickle.dumps(rb))  # a checkpoint's buffer: the same after resume
+    restored.rewards[0, 1] = 42.0
+    restored.set_demo_rewards(np.full(10, 7.0, np.float32))
+    assert restored.demo_rewards[11] == 42.0
+    for key in ("demo_slots", "adds"):  # a buffer pickled before rows kept their slots
+        del restored.__dict__[key]
+    old = pickle.loads(pickle.dumps(restored))
+    old.rewards[0, 1] = -9.0
+    old.set_demo_rewards(np.full(10, 7.0, np.float32))
+    np.testing.assert_array_equal(old.demo_rewards[10:], [-2.0, 42.0])  # kept as they were
+
+
 def test_oracle_demo_rewards_come_from_the_recorded_measures(demos):
     spec = RunSpec(task="pendulum", algo="sac", reward="sparse", seed=0, steps=100,
                    demo_ratio=0.5, demos=demos, overrides={"reward_scale": 3})
@@ -110,6 +232,29 @@ def test_oracle_demo_rewards_come_from_the_recorded_measures(demos):
     want = [3 * task.sparse_reward(m) for m in ld.transitions.measures]
     np.testing.assert_allclose(ld.rewards, want)
     assert set(np.unique(ld.rewards)) <= {0.0, -3.0}
+
+
+def test_visual_sparse_demo_rewards_are_the_classifiers_decision_times_the_scale(
+        tmp_path, demo_clf):  # noqa: F811
+    """visual-sparse: 0 where P >= the classifier's threshold, else -1, times reward_scale.
+    The tiny classifier's P lies in a narrow band: its threshold is moved into the band's
+    widest gap, so that both decisions occur and no P is near the cut."""
+    demos, clf_path = demo_clf
+    clf = SuccessClassifier.load(clf_path)
+    tr = demo_transitions(load_dataset(demos))
+    p = clf.predict(tr.frames)
+    u = np.unique(p)
+    gap = int(np.argmax(np.diff(u)))
+    assert u[gap + 1] - u[gap] > 1e-4  # the classifier's two paths agree to ~1e-6
+    clf.metadata["threshold"] = float((u[gap] + u[gap + 1]) / 2)
+    clf.save(tmp_path / "pendulum-tiny.pt")
+    spec = RunSpec(task="pendulum", algo="sac", reward="visual-sparse", seed=0, steps=100,
+                   classifier=str(tmp_path / "pendulum-tiny.pt"), demo_ratio=0.5,
+                   overrides={"reward_scale": 2})
+    ld = prepare_learner_demos(spec, load_classifier(spec))
+    np.testing.assert_array_equal(ld.transitions.frames, tr.frames)
+    np.testing.assert_array_equal(ld.rewards, 2 * np.where(p >= clf.threshold, 0.0, -1.0))
+    assert set(np.unique(ld.rewards)) == {0.0, -2.0}
 
 
 def _final_buffer(run):
@@ -138,7 +283,7 @@ def test_visual_demo_rewards_are_the_classifiers_and_follow_its_refinement(tmp_p
     assert np.abs(rb.demo_rewards - ld.rewards).max() > 1e-3
 
 
-@pytest.mark.parametrize("engine", ["sb3", "sbx"])
+@pytest.mark.parametrize("engine", ENGINES)
 def test_a_resumed_run_keeps_its_demonstration_buffer(tmp_path, demos, engine):
     kw = dict(task="pendulum", algo="sac", reward="dense", seed=0, overrides=TINY["sac"],
               eval_every=100, eval_episodes=1, checkpoint_every=100, engine=engine,
@@ -155,6 +300,7 @@ def test_a_resumed_run_keeps_its_demonstration_buffer(tmp_path, demos, engine):
     assert after.size() == 300
 
 
+@needs_sbx
 @pytest.mark.parametrize("algo", ["sac", "td3"])
 def test_the_bc_term_pulls_the_actor_onto_the_demonstration_actions(demos, algo):
     """BCSAC / BCTD3 (SBX) with a large bc_weight: after 300 updates the actor's
@@ -169,6 +315,77 @@ def test_the_bc_term_pulls_the_actor_onto_the_demonstration_actions(demos, algo)
     assert err() < 0.3 * before
 
 
+@needs_sbx
+@pytest.mark.parametrize("algo", ["sac", "td3"])
+def test_the_bc_settings_change_the_actor_update_as_documented(demos, algo):
+    """The same update (state, batch, noise) under each setting: with bc_weight 0 the actor
+    moves as under the engine's own SAC / TD3, its loss the same; bc_weight 50 adds the BC
+    term to the loss and moves the actor elsewhere; the Q-filter (which drops the
+    demonstration rows the critic rates below the actor's own actions) shrinks the term.
+    The critic's update is the same under all four."""
+    import jax
+    import sbx
+
+    model, _ = _bc_model(algo, demos, bc_weight=50.0)
+    steps = model.policy_delay  # the last of them updates the actor
+    n_actor = len(jax.tree_util.tree_leaves(model.policy.actor_state.params))
+
+    def update(train):
+        """(actor loss, actor and critic parameters) after ``train``; the model restored."""
+        keep = (model.policy.actor_state, model.policy.qf_state,
+                getattr(model, "ent_coef_state", None), model.key, model._n_updates)
+        np.random.seed(0)  # the same batch
+        train()
+        params = [np.asarray(x) for x in jax.tree_util.tree_leaves(
+            (model.policy.actor_state.params, model.policy.qf_state.params))]
+        loss = model.logger.name_to_value["train/actor_loss"]
+        model.policy.actor_state, model.policy.qf_state, ent, model.key, model._n_updates = keep
+        if ent is not None:
+            model.ent_coef_state = ent
+        return loss, params[:n_actor], params[n_actor:]
+
+    def with_bc(weight, qfilter=False):
+        def train():
+            model.bc_weight, model.bc_qfilter = weight, qfilter
+            model.train(gradient_steps=steps, batch_size=32)
+        return update(train)
+
+    def gap(a, b):
+        return max(float(np.abs(x - y).max()) for x, y in zip(a, b, strict=True))
+
+    plain = update(lambda: {"sac": sbx.SAC, "td3": sbx.TD3}[algo].train(model, steps, 32))
+    zero, bc, filtered = with_bc(0.0), with_bc(50.0), with_bc(50.0, qfilter=True)
+    assert zero[0] == pytest.approx(plain[0], rel=1e-6) and gap(zero[1], plain[1]) < 1e-6
+    assert bc[0] > plain[0] + 1 and gap(bc[1], plain[1]) > 1e-4
+    assert plain[0] < filtered[0] < bc[0] - 0.1
+    for _, _, critic in (zero, bc, filtered):
+        assert gap(critic, plain[2]) < 1e-6
+
+
+@needs_sbx
+def test_the_q_filter_clones_only_the_demonstration_actions_the_critic_prefers():
+    """_bc_term on 3 demonstration rows and 1 online row, with a critic that rates an
+    action by its closeness to the observation: the Q-filter keeps rows 0 and 2, where the
+    demonstrated action is the closer one; the scale is the batch's mean |Q(s, pi)|."""
+    import jax.numpy as jnp
+
+    from visreward.agents.bc import _bc_term
+
+    def q_min(obs, act):
+        return -((act - obs) ** 2).sum(-1, keepdims=True)
+
+    obs = jnp.array([[0.5], [0.5], [-0.5], [0.0]])
+    demo = jnp.array([[0.4], [-0.5], [-0.5], [9.0]])  # row 3 is an online row
+    pi = jnp.array([[0.0], [0.6], [0.5], [0.0]])
+    q_pi = q_min(obs, pi)
+    err = np.array([0.16, 1.21, 1.0])  # |pi - demo|^2 of the demonstration rows
+    scale = float(jnp.abs(q_pi).mean())  # (0.25 + 0.01 + 1.0 + 0) / 4
+    got = {q: float(_bc_term(q_min, obs, demo, pi, q_pi, 3, 2.0, q)) for q in (False, True)}
+    assert got[False] == pytest.approx(2.0 * scale * err.mean(), rel=1e-5)
+    assert got[True] == pytest.approx(2.0 * scale * (err * [1, 0, 1]).mean(), rel=1e-5)
+
+
+@needs_sbx
 def test_bc_pretraining_of_a_td3_actor(demos):
     """clone_actor on SBX's TD3, whose actor is deterministic."""
     from visreward.agents.bc import clone_actor
@@ -203,11 +420,14 @@ def _bc_model(algo, demos, **keys):
     return model, err
 
 
+@needs_sbx
 def test_bc_pretraining_clones_the_actor_before_rl(tmp_path, demos):
     """bc_pretrain_steps 300 and no RL update (learning_starts past the run): the trained
     actor's deterministic actions on the demonstration states are much nearer the
     demonstrated ones than the same seed's untrained actor's; a resume does not clone again."""
     import json
+
+    import sbx
 
     over = {**TINY["sac"], "learning_starts": 10_000}
     kw = dict(task="pendulum", algo="sac", reward="sparse", seed=0, engine="sbx",
@@ -221,7 +441,7 @@ def test_bc_pretraining_clones_the_actor_before_rl(tmp_path, demos):
     assert train["wall_s"] >= clone["wall_s"] > 0  # the cloning counts in the wall time
     ld = prepare_learner_demos(RunSpec(**kw, steps=100, overrides=over))
     fresh = _model("sbx", demos, 0.5)
-    cloned = SBX.SAC.load(run / "model.zip", device="cpu")
+    cloned = sbx.SAC.load(run / "model.zip", device="cpu")
 
     def err(model):
         act, _ = model.predict(ld.transitions.obs, deterministic=True)
@@ -242,15 +462,16 @@ def test_bc_pretraining_clones_the_actor_before_rl(tmp_path, demos):
     (["--algo", "sac", "--demo-ratio", "0.5", "--task", "reacher"], "holds task 'pendulum'"),
     (["--algo", "sac", "--demo-ratio", "0.5", "--demo-kinds", "expert,bogus"],
      "demo_kinds ['bogus'] are not episode kinds"),
-    (["--algo", "sac", "--engine", "sbx", "bc_weight=1"], "needs demo_ratio > 0"),
+    pytest.param(["--algo", "sac", "--engine", "sbx", "bc_weight=1"], "needs demo_ratio > 0",
+                 marks=needs_sbx),
     (["--algo", "sac", "--demo-ratio", "0.5", "bc_weight=1"],
      "implemented for sac and td3 on engine 'sbx'"),
-    (["--algo", "ddpg", "--demo-ratio", "0.5", "--engine", "sbx", "bc_weight=1"],
-     "implemented for sac and td3 on engine 'sbx'"),
+    pytest.param(["--algo", "ddpg", "--demo-ratio", "0.5", "--engine", "sbx", "bc_weight=1"],
+                 "implemented for sac and td3 on engine 'sbx'", marks=needs_sbx),
     (["--algo", "sac", "--demo-ratio", "0.5", "bc_pretrain_steps=10"],
      "implemented for sac and td3 on engine 'sbx'"),
-    (["--algo", "sac", "--engine", "sbx", "bc_pretrain_steps=-1"],
-     "bc_pretrain_steps must be an integer >= 0, got -1"),
+    pytest.param(["--algo", "sac", "--engine", "sbx", "bc_pretrain_steps=-1"],
+                 "bc_pretrain_steps must be an integer >= 0, got -1", marks=needs_sbx),
     (["--algo", "sac", "intervene_episodes=5"], "needs demo_ratio > 0"),
     (["--algo", "sac", "--demo-ratio", "0.5", "intervene_episodes=5", "intervene_share=2"],
      "intervene_share must be a number in (0, 1], got 2"),

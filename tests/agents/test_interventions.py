@@ -10,6 +10,7 @@ from visreward.agents.checkpoints import checkpoints
 from visreward.agents.train import train_run
 from visreward.tasks import get_task
 
+from ..refine.test_refine import demo_clf  # noqa: F401  (the shared fixture)
 from .test_agents import TINY
 from .test_demo_buffer import demos  # noqa: F401  (the module's fixture)
 
@@ -76,3 +77,22 @@ def test_a_persons_intervener_is_given_to_the_run(tmp_path, demos):  # noqa: F81
     rb = _buffer(tmp_path / "run")
     np.testing.assert_array_equal(rb.demo_actions[200:], 1.0)
     assert rb.actions[10, 0, 0] == 1.0 and not np.all(rb.actions[1:10, 0, 0] == 1.0)
+
+
+def test_a_refining_runs_intervention_rows_follow_the_relabelled_rewards(
+        tmp_path, demo_clf):  # noqa: F811
+    """A vice run's round (at its end) relabels the online buffer from the stored frames'
+    embeddings; the expert's steps (30 to 99 of the first episode) are in both stores, and
+    after the round their demonstration rows hold their online copies' new rewards, not
+    those of the classifier they were collected under."""
+    _, clf_path = demo_clf
+    run = tmp_path / "run"
+    spec = RunSpec(task="pendulum", algo="sac", reward="visual-dense", seed=0, steps=200,
+                   classifier=clf_path, overrides={**TINY["sac"], "intervene_episodes": 1,
+                                                   "intervene_after": 30},
+                   eval_every=200, eval_episodes=1, checkpoint_every=200, demo_ratio=0.5,
+                   refine="vice", refine_every=200)
+    assert train_run(spec, run)["intervention_transitions"] == 70
+    rb = _buffer(run)
+    assert rb.demo_recorded == 200 and rb.demo_size == 270
+    np.testing.assert_array_equal(rb.demo_rewards[200:], rb.rewards[30:100, 0])

@@ -14,7 +14,9 @@ A checkpoint is written into a temporary folder, its files fsynced, and the fold
 into place as a whole (:func:`visreward.io.atomic_dir`), so a kill at any moment leaves
 either the whole checkpoint or none of it. On resume :func:`load_latest` checks each
 checkpoint, newest first (the files' hashes, the model's and the buffer's step counts
-against the state's), moves a damaged one aside and falls back to the older one.
+against the state's), moves a damaged one aside and falls back to the older one. A whole
+checkpoint that cannot serve the run (written by another kind of run:
+:class:`~visreward.errors.CheckpointMismatch`) stops the resume with an error instead.
 Checkpoints of the layout before this one (``model.zip`` and ``state.json`` directly in
 ``checkpoints/``) are read as the oldest candidate.
 
@@ -24,18 +26,28 @@ Loading a checkpoint unpickles it (SB3's format): load only run folders you trus
 from __future__ import annotations
 
 import json
+import pickle
 import shutil
 import time
+import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from visreward.errors import CheckpointError, CheckpointMismatch
 from visreward.io import atomic_dir, file_sha256, fsync_path, read_json
 
 KEEP = 2
 """How many checkpoints a run keeps (the newest and the one before it)."""
 FORMAT = 2
+DAMAGE: tuple[type[Exception], ...] = (ValueError, OSError, EOFError, KeyError,
+                                       pickle.UnpicklingError, zipfile.BadZipFile,
+                                       CheckpointError)
+"""What reading a damaged checkpoint raises: :func:`check`'s and the step counts' refusals
+(``ValueError``), unreadable or truncated files, bad pickles and zips (SB3's model and
+buffer, the refinement's ``.npz``), a bad classifier file. Anything else a ``load`` raises
+(a bug, a :class:`CheckpointMismatch`) is not taken for damage."""
 
 
 def step_dir(folder: Path, step: int) -> Path:
@@ -149,7 +161,12 @@ def check(ref: CheckpointRef) -> dict[str, Any]:
 def load_latest(folder: Path, load: Any, log: Any = print) -> tuple[Any, dict[str, Any]] | None:
     """The newest checkpoint of ``folder`` that checks out, loaded by ``load(ref)`` (which
     returns the model, its buffer loaded); ``None`` when there is none. A damaged
-    checkpoint is moved to ``damaged/`` and the next older one is tried."""
+    checkpoint (:data:`DAMAGE`) is moved to ``damaged/`` and the next older one is tried.
+
+    ``load`` raises :class:`CheckpointMismatch` for a checkpoint that is whole but cannot
+    serve this run (e.g. without the demonstrations it needs): that is re-raised naming
+    the checkpoint, which stays where it is (an older one of the same run would not serve
+    either, and starting over would discard the run's training)."""
     for ref in checkpoints(folder):
         try:
             state = check(ref)
@@ -161,7 +178,12 @@ def load_latest(folder: Path, load: Any, log: Any = print) -> tuple[Any, dict[st
             if want is not None and (rb is None or int(rb.size()) != int(want)):
                 got = None if rb is None else int(rb.size())
                 raise ValueError(f"replay buffer holds {got} transitions, not {want}")
-        except Exception as exc:
+        except CheckpointMismatch as exc:
+            raise CheckpointMismatch(
+                f"checkpoint {ref.path} cannot resume this run: {exc}. It is whole and was "
+                f"left in place: resume with the settings that wrote it, or train into a "
+                f"new folder") from exc
+        except DAMAGE as exc:
             log(f"checkpoint {ref.path} is damaged ({exc}); falling back to an older one")
             if not ref.legacy:
                 dest = folder / "damaged" / f"{ref.path.name}-{time.strftime('%Y%m%d-%H%M%S')}"

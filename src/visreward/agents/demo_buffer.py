@@ -121,6 +121,32 @@ def check_demo_ratio(ratio: Any) -> None:
                           f"drawn from the demonstrations), got {ratio!r}")
 
 
+def check_demo_batch(ratio: float, batch_size: int) -> None:
+    """A ``ratio`` that gives each batch of ``batch_size`` rows at least one demonstration
+    row and at least one online row (ratio 0, no demonstrations, always passes).
+
+    A batch holds ``round(ratio * batch_size)`` demonstration rows: 0 of them silently
+    trains without the demonstrations (and makes a BC term, ``bc_weight`` > 0, the mean of
+    none: NaN); all of them leaves no online row to learn from. Ratios from ``1/B`` to
+    ``(B - 1)/B`` work at batch size ``B``."""
+    b, r = int(batch_size), float(ratio)
+    if not r:
+        return
+    if b < 2:
+        raise ConfigError(f"demo_ratio {r!r} at batch size {b}: a batch of {b} cannot hold "
+                          f"both a demonstration and an online row; use a batch_size >= 2")
+    n = round(r * b)
+    if n == 0:
+        raise ConfigError(f"demo_ratio {r!r} at batch size {b} gives round({r * b:g}) "
+                          f"= 0 demonstration rows per batch: the run would learn without its "
+                          f"demonstrations; at batch size {b} use a demo_ratio of at least "
+                          f"1/{b} = {1 / b:.10g} (or 0 for none)")
+    if n >= b:
+        raise ConfigError(f"demo_ratio {r!r} at batch size {b} gives {n} demonstration "
+                          f"rows of {b}, no online row: at batch size {b} use a demo_ratio of "
+                          f"at most {b - 1}/{b} = {(b - 1) / b:.10g}")
+
+
 def check_demo_kinds(kinds: Any) -> None:
     from visreward.demos.dataset import EPISODE_KINDS
 
@@ -179,9 +205,12 @@ class DemoReplayBuffer(ReplayBuffer):
 
     A step taken over by an intervener (``info["intervention"]``, see
     :mod:`visreward.agents.interventions`) is stored with the action taken, not the
-    policy's, and is appended to the demonstrations (HIL-SERL). Those rows keep the reward
-    the run gave them when they were collected: :meth:`set_demo_rewards` rescores the
-    recorded rows only (``demo_recorded``).
+    policy's, and is appended to the demonstrations (HIL-SERL). Such a row is also in the
+    online buffer, whose rewards a refinement round relabels (from the stored frames'
+    embeddings, which the buffer does not hold): each intervention row remembers its online
+    slot (``demo_slots``), and :meth:`set_demo_rewards`, called after the relabelling,
+    copies the online copy's reward into it. A row whose slot the ring has since
+    overwritten keeps the reward it last had.
     """
 
     def __init__(self, *args: Any, demo_ratio: float = 0.0, batch_size: int = 256,
@@ -194,11 +223,22 @@ class DemoReplayBuffer(ReplayBuffer):
         self.demo_next_obs: np.ndarray | None = None
         self.demo_rewards: np.ndarray | None = None
         self.demo_recorded = 0
+        self.demo_slots = np.zeros((0, 3), np.int64)
+        """Per intervention row: its online (slot, env) and the :attr:`adds` count it was
+        written at; slot -1 where unknown (a buffer pickled before slots were kept)."""
+        self.adds = 0
+        """How many times :meth:`add` has run (tells an overwritten slot)."""
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        """A buffer pickled before interventions existed holds recorded rows only."""
+        """A buffer pickled before interventions existed holds recorded rows only; one
+        pickled before intervention rows kept their online slots cannot rescore them."""
         obs = state.get("demo_obs")
-        state.setdefault("demo_recorded", 0 if obs is None else len(obs))
+        n = 0 if obs is None else len(obs)
+        state.setdefault("demo_recorded", n)
+        if "demo_slots" not in state:
+            slots = np.full((n - state["demo_recorded"], 3), -1, np.int64)
+            state["demo_slots"] = slots
+            state["adds"] = int(state["pos"]) + (state["buffer_size"] if state["full"] else 0)
         self.__dict__.update(state)
 
     @property
@@ -226,6 +266,7 @@ class DemoReplayBuffer(ReplayBuffer):
         self.demo_actions = self._scaled(tr.actions)
         self.demo_recorded = len(tr)
         self.demo_rewards = np.zeros(len(tr), np.float32)
+        self.demo_slots = np.zeros((0, 3), np.int64)
         self.set_demo_rewards(rewards)
 
     def _scaled(self, actions: np.ndarray) -> np.ndarray:
@@ -237,12 +278,25 @@ class DemoReplayBuffer(ReplayBuffer):
         return (2.0 * (a - low) / (high - low) - 1.0).astype(self.actions.dtype)
 
     def set_demo_rewards(self, rewards: np.ndarray) -> None:
-        """The recorded demonstrations' rewards (interventions' rows keep theirs)."""
+        """The recorded demonstrations' rewards (``rewards``, rescored by the caller), and
+        the intervention rows' from their online copies (:meth:`sync_intervention_rewards`):
+        call it after a relabelling of the online buffer."""
         r = np.asarray(rewards, np.float32).reshape(-1)
         if len(r) != self.demo_recorded or self.demo_rewards is None:
             raise ValueError(f"{len(r)} rewards for {self.demo_recorded} recorded "
                              f"demonstration transitions")
         self.demo_rewards = np.concatenate([r, self.demo_rewards[self.demo_recorded:]])
+        self.sync_intervention_rewards()
+
+    def sync_intervention_rewards(self) -> None:
+        """Each intervention row's reward from its online copy, where the ring still holds
+        it (a row is overwritten ``buffer_size`` adds after it was written)."""
+        if self.demo_rewards is None or not len(self.demo_slots):
+            return
+        slot, env, added = self.demo_slots.T
+        live = (slot >= 0) & (self.adds - added <= self.buffer_size)
+        rows = self.demo_recorded + np.flatnonzero(live)
+        self.demo_rewards[rows] = self.rewards[slot[live], env[live]]
 
     def add(self, obs: np.ndarray, next_obs: np.ndarray, action: np.ndarray,
             reward: np.ndarray, done: np.ndarray, infos: list[dict[str, Any]]) -> None:
@@ -260,18 +314,26 @@ class DemoReplayBuffer(ReplayBuffer):
             self.demo_actions = np.concatenate([self.demo_actions, action[rows]])
             self.demo_rewards = np.concatenate(
                 [self.demo_rewards, np.asarray(reward, np.float32).reshape(-1)[rows]])
+            where = np.stack([np.full(len(rows), self.pos), rows,
+                              np.full(len(rows), self.adds)], 1)
+            self.demo_slots = np.concatenate([self.demo_slots, where.astype(np.int64)])
         super().add(obs, next_obs, action, reward, done, infos)
+        self.adds += 1
 
     def sample(self, batch_size: int, env: Any = None) -> ReplayBufferSamples:
-        nd = self.demo_per_batch
-        if nd == 0 or self.demo_obs is None:
+        """``batch_size // self.batch_size`` batches, each of :attr:`demo_per_batch`
+        demonstration rows then online rows (a sample of another size: one batch at the
+        ratio); a ratio that leaves a side of a batch empty is refused
+        (:func:`check_demo_batch`)."""
+        if not self.demo_ratio or self.demo_obs is None:
             return super().sample(batch_size, env=env)
         chunks = batch_size // self.batch_size if batch_size % self.batch_size == 0 else 0
         if chunks == 0:  # a sample of another size: one batch at the ratio
             chunks, per = 1, batch_size
-            nd = round(self.demo_ratio * batch_size)
         else:
             per = self.batch_size
+        check_demo_batch(self.demo_ratio, per)
+        nd = round(self.demo_ratio * per)
         online = super().sample(chunks * (per - nd), env=env)
         demo = self._demo_samples(np.random.randint(0, self.demo_size, size=chunks * nd), env)
 
@@ -309,8 +371,5 @@ def attach_demos(model: Any, tr: DemoTransitions, rewards: np.ndarray) -> None:
         raise TypeError(f"the model's replay buffer is a {type(rb).__name__}, not a "
                         f"DemoReplayBuffer (build it with buffer_kwargs)")
     rb.batch_size = int(model.batch_size)
+    check_demo_batch(rb.demo_ratio, rb.batch_size)
     rb.set_demos(tr, rewards)
-
-
-def check_demo_batch(ratio, batch_size):
-    pass

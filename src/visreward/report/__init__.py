@@ -41,6 +41,29 @@ def _p(v: Any) -> str:
     return "–" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.3g}"
 
 
+NO_MATRIX = "– (runs missing for a full matrix)"
+"""In place of a probability of improvement that rliable cannot give: it needs, for both
+sides, runs with a result on every task (a full runs x tasks matrix; rliable and
+:mod:`visreward.report.stats` raise nothing without one, they leave the figure out)."""
+POI_PAIRS = (("dense", "sparse"), ("visual-dense", "visual-sparse"), ("dense", "visual-dense"))
+"""The rewards whose probability of improvement :func:`rliable_estimates` gives (its list)."""
+
+
+def _poi_notes(df: pd.DataFrame, est: dict[str, Any]) -> list[str]:
+    """A line for each of :data:`POI_PAIRS` whose rewards the study trained but whose
+    probability of improvement is missing, naming the two matrices' sizes."""
+    iqm, poi = est.get("iqm", {}), est.get("probability_of_improvement", {})
+    present = set(df.reward)
+
+    def size(reward: str) -> str:
+        v = iqm.get(reward)
+        return "none" if v is None else f"{v['runs']} x {v['tasks']}"
+
+    return [f"P({a} > {b}): {NO_MATRIX}: runs x tasks with a result on every task, "
+            f"{a} {size(a)}, {b} {size(b)}"
+            for a, b in POI_PAIRS if {a, b} <= present and f"P({a} > {b})" not in poi]
+
+
 def _stats_section(df: pd.DataFrame) -> list[str]:
     lines = [
         "## Statistics",
@@ -63,11 +86,10 @@ def _stats_section(df: pd.DataFrame) -> list[str]:
         "SAC p = 0.182.",
         "",
     ]
-    try:
-        est = rliable_estimates(df)
-    except Exception as exc:  # rliable needs >= 1 full (runs x tasks) matrix per reward
-        est = {}
-        lines.append(f"rliable estimates unavailable: {exc}")
+    est = rliable_estimates(df)  # {} when no reward has a full (runs x tasks) matrix
+    if not est and len(df):
+        lines.append(f"rliable estimates: {NO_MATRIX}: no reward has runs with a result on "
+                     f"every task")
     if est:
         lines += [
             "IQM of success rate per reward (rliable, stratified bootstrap 95% CI over runs "
@@ -87,7 +109,8 @@ def _stats_section(df: pd.DataFrame) -> list[str]:
                 lines.append(
                     f"| {k} | {v['point']:.3f} | [{v['ci_low']:.3f}, {v['ci_high']:.3f}] |"
                 )
-    return [*lines, ""]
+    notes = _poi_notes(df, est)
+    return [*lines, *(["", *notes] if notes else []), ""]
 
 
 def _health_section(df: pd.DataFrame) -> list[str]:
@@ -177,11 +200,8 @@ def _paired_cells(df: pd.DataFrame, column: str, a: Any, b: Any) -> str:
     improves on ``b`` with its 95% CI, and the small-n note."""
     x, y = paired(df, column, a, b, "success_rate", PAIR_KEYS)
     t = wilcoxon(x, y)
-    try:
-        poi = improvement(df, column, a, b, [k for k in PAIR_KEYS if k != "task"])
-    except Exception:  # rliable needs a full matrix
-        poi = None
-    pp, ci = ("–", "–") if poi is None else (
+    poi = improvement(df, column, a, b, [k for k in PAIR_KEYS if k != "task"])
+    pp, ci = (NO_MATRIX, "–") if poi is None else (  # None: no full matrix of pairs
         f"{poi['point']:.3f}", f"[{poi['ci_low']:.3f}, {poi['ci_high']:.3f}]")
     return (f"{t['n']} | {_p(t['mean_a'])} | {_p(t['mean_b'])} | {_p(t['p'])} | {pp} | "
             f"{ci} | {t['warning']}")

@@ -202,6 +202,31 @@ class Task:
         return "" if self.revision == 1 else f":rev{self.revision}"
 
 
+ROBOTICS_NOTICE = ("AdroitHandRelocateDense-v1, AdroitHandHammerDense-v1, "
+                   "AdroitHandDoorDense-v1 environment's reward functions were updated")
+"""The start of the notice that gymnasium-robotics 1.2.1 to 1.4.2 print on stderr when
+imported (through farama-notifications), about Adroit envs that visreward does not use."""
+
+
+def _import_robotics() -> Any:
+    """``gymnasium_robotics``, imported without its Adroit notice. The notice is a
+    ``print`` to stderr, not a warning (a warnings filter cannot stop it): stderr is held
+    during the import and passed on without that line, so anything else (a real warning)
+    still shows."""
+    import contextlib
+    import io
+    import sys
+
+    held = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(held):
+            import gymnasium_robotics
+    finally:
+        sys.stderr.write("".join(line for line in held.getvalue().splitlines(keepends=True)
+                                 if not line.startswith(ROBOTICS_NOTICE)))
+    return gymnasium_robotics
+
+
 def ensure_registered(env_id: str) -> None:
     """Register gymnasium-robotics' envs (Fetch) on demand, after checking MuJoCo's version."""
     if env_id in gym.registry:
@@ -209,9 +234,7 @@ def ensure_registered(env_id: str) -> None:
     from visreward.compat import check_mujoco
 
     check_mujoco()
-    import gymnasium_robotics
-
-    gym.register_envs(gymnasium_robotics)
+    gym.register_envs(_import_robotics())
 
 
 def episode_success(measures: np.ndarray, threshold: float, window: int = SUCCESS_WINDOW) -> bool:
