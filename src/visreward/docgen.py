@@ -100,7 +100,7 @@ def _attribute_docs(doc: str) -> dict[str, str]:
     entries: dict[str, str] = {}
     names: list[str] = []
     for line in body.splitlines():
-        m = re.match(r"^ {8}([\w, ]+):\s*(.*)$", line)
+        m = re.match(r"^ {8}(\w[\w, ]*):\s*(.*)$", line)
         if m:
             names = [n.strip() for n in m.group(1).split(",")]
             for n in names:

@@ -134,6 +134,10 @@ def test_bad_controls_get_one_clear_error(demos, kw, message):
     (["--control", "no-demo-batch", "--reward", "sparse", "--steps", "100",
       "intervene_episodes=2"], "takes no interventions"),
     (["--reward", "sparse"], "--steps is required"),
+    (["--reward", "sparse", "--steps", "100", "--demo-ratio", "0.001"],
+     "at batch size 256 gives round(0.256) = 0 demonstration rows"),
+    (["--reward", "sparse", "--steps", "100", "bc_weight=0", "bc_qfilter=true"],
+     "bc_weight is 0 (no BC term)"),
     (["--steps", "100"], "--reward is required"),
 ])
 def test_bad_control_runs_are_refused_before_any_file(tmp_path, capsys, demos, args, message):

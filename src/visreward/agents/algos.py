@@ -133,6 +133,9 @@ def _check_bc(algo: str, params: dict[str, Any], engine: str) -> None:
     q = params.get("bc_qfilter", False)
     if not isinstance(q, bool):
         raise ConfigError(f"bc_qfilter must be true or false, got {q!r}")
+    if q and not w:
+        raise ConfigError("bc_qfilter filters the BC term, and bc_weight is 0 (no BC term): "
+                          "set bc_weight > 0 or drop bc_qfilter")
     n = _count(params, "bc_pretrain_steps")
     if (w or q or n) and (engine != "sbx" or algo not in BC_ALGOS):
         raise ConfigError(f"bc_weight, bc_qfilter and bc_pretrain_steps are implemented for "

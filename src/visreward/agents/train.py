@@ -45,7 +45,7 @@ from visreward.agents.callbacks import (
     truncate_csv,
 )
 from visreward.agents.checkpoints import CheckpointRef, load_latest, save_checkpoint
-from visreward.agents.demo_buffer import attach_demos, buffer_kwargs
+from visreward.agents.demo_buffer import attach_demos, buffer_kwargs, check_demo_batch
 from visreward.agents.engines import get_engine
 from visreward.agents.health import health_summary
 from visreward.agents.inputs import (
@@ -63,7 +63,7 @@ from visreward.agents.spec import (
     load_classifier,
     make_vec_env,
 )
-from visreward.errors import ConfigError, warn
+from visreward.errors import CheckpointMismatch, ConfigError, warn
 from visreward.io import atomic_path, ensure_dir, read_json, remove_leftovers, write_json_atomic
 from visreward.locks import FolderLock
 from visreward.provenance import provenance
@@ -133,6 +133,7 @@ def train_run(
         classifier = refining.clf
     _check_needs_demos(spec, params, interveners)
     _check_control(spec, params, interveners)
+    check_demo_batch(spec.batch_demo_ratio, int(params.get("batch_size", 256)))
     learner_demos = prepare_learner_demos(spec, classifier, demos) if spec.demo_ratio else None
     ensure_dir(out, "run folder")
     with FolderLock(out, "run folder", wait=lock_wait):
@@ -243,10 +244,10 @@ def _model(spec: RunSpec, out: Path, params: dict[str, Any], venv: Any, resume: 
         if isinstance(m, OffPolicyAlgorithm) and ref.buffer.exists():
             m.load_replay_buffer(ref.buffer)
         if learner_demos is not None and not getattr(m.replay_buffer, "demo_size", 0):
-            raise ValueError("its replay buffer holds no demonstration transitions")
+            raise CheckpointMismatch("its replay buffer holds no demonstration transitions")
         if refiner is not None:  # its classifier version and stored embeddings
             if not (ref.path / "refine_state.npz").exists():
-                raise ValueError("it lacks the refinement's state (refine_state.npz)")
+                raise CheckpointMismatch("it lacks the refinement's state (refine_state.npz)")
             refiner.read_state(ref.path)
         return m
 

@@ -40,14 +40,26 @@ class StudyConfig:
             visual run is trained once per architecture (a grid axis; the first is the
             primary one of Tables 4 and 5, the others feed the CNN vs T-CNN downstream
             comparison). Each must be one of ``classifiers``.
-        demos_train, demos_test: expert demonstrations per task (paper: 10 and 10).
+        demos_train: expert episodes per task in the training demonstrations (seeds 0, 1,
+            ...): the frames the classifiers train on and, for runs with ``demo_ratio`` > 0
+            or refinement, the demonstrations they read (paper: 10). The extra episodes
+            below are added to this set only.
+        demos_test: expert episodes per task in the test demonstrations (seeds from
+            1,000,000, disjoint from the training ones), on which every classifier is scored
+            for Table 2 (paper: 10); experts only, never the extra episodes.
         demos_wander: extra episodes of random actions held 10 steps each (the robot
             travels to its workspace's edges), added as negatives like demos_random.
         demos_slow: extra slow-expert episodes (the expert's actions scaled down: the same
             approach over more frames), which give ``progress_target: completion`` its
             graded frames; 0 in the paper.
-        demos_random, demos_noisy: extra random-action and noisy-expert episodes added to the
-            training demonstrations as (oracle-labelled) negatives; 0 in the paper.
+        demos_random: extra episodes of uniformly random actions (a fresh action every
+            step) in the training demonstrations; the oracle labels their frames, nearly all
+            negatives (the robot jitters about its start); 0 in the paper.
+        demos_noisy: extra noisy-expert episodes in the training demonstrations (the
+            scripted expert with Gaussian action noise, std 0.5 of half the action range);
+            the oracle labels their frames, near-misses and some successes; 0 in the paper.
+            Neither these nor random episodes are learner transitions unless ``demo_kinds``
+            names them.
         classifier_train: options passed to ``train_classifier`` (epochs, ...).
         overrides: hyperparameter overrides per algorithm (``{algo: {key: value}}``).
         backend: "local" or "ray".
@@ -391,7 +403,8 @@ def parse_config(d: Any, source: str = "<dict>") -> StudyConfig:
             errors.append(f"missing key {key!r}")
     kwargs = {k: v for k, v in d.items() if k in known}
     for key in ("tasks", "algorithms", "rewards", "seeds", "classifiers", "reward_classifiers",
-                "plugins", "refine", "demo_ratio", "demo_kinds", "demo_rewards", "controls", "control_rewards"):
+                "plugins", "refine", "demo_ratio", "demo_kinds", "demo_rewards", "controls",
+                "control_rewards"):
         if isinstance(kwargs.get(key), list):
             kwargs[key] = tuple(kwargs[key])
     if isinstance(kwargs.get("demo_ratio"), (int, float)):
