@@ -338,6 +338,13 @@ def test_controls_stand_beside_every_demonstration_run(tmp_path):
                                   "control_rewards": ["dense"]}), Store(tmp_path))
     assert [s.slug for s in two if s.control == "no-demo-batch"] == [
         "pendulum/sac/dense+demos0.5x2+no-demo-batch/seed0"]
+    alone = parse_config({**ok, "rewards": [], "classifiers": []})
+    assert [s.slug for s in run_specs(alone, Store(tmp_path))] == [
+        "pendulum/sac/constant+demos0.5x2/seed0", "pendulum/sac/bc-only+demos0.5x2/seed0"]
+    with pytest.raises(ConfigError, match="rewards must be a non-empty list"):
+        parse_config({**ok, "rewards": [], "controls": []})
+    with pytest.raises(ConfigError, match="classifiers must be a non-empty list"):
+        parse_config({**ok, "rewards": ["visual-sparse"], "classifiers": []})
     bc = specs[4]
     assert bc.steps == 0 and bc.control == "bc-only" and bc.reward == "constant"
     assert specs[3].steps == 10 and specs[3].control == ""

@@ -95,7 +95,8 @@ class StudyConfig:
             ``no-demo-batch`` (per reward that takes the ratio: its recipe without
             demonstration rows in the batch and without the BC term, the one-change
             ablation). The report's "does the reward matter" table compares each reward
-            with them.
+            with them. A study of the controls alone lists no ``rewards`` (``[]``) and needs
+            no ``classifiers`` then.
         control_rewards: the rewards that get a ``no-demo-batch`` arm (default: every
             reward that takes the ``demo_ratio`` axis).
     """
@@ -224,8 +225,11 @@ def _check_grid(c: StudyConfig) -> list[str]:
         )
     errors += _names("tasks", c.tasks, TASKS)
     errors += _names("algorithms", c.algorithms, ALGORITHMS)
-    errors += _names("rewards", c.rewards, REWARDS)
-    errors += _names("classifiers", c.classifiers, ARCHITECTURES)
+    controls_only = c.rewards == () and bool(c.controls)  # a study of the controls alone
+    if not controls_only:
+        errors += _names("rewards", c.rewards, REWARDS)
+    if c.classifiers != () or _any_visual(c.rewards):
+        errors += _names("classifiers", c.classifiers, ARCHITECTURES)
     seeds = c.seeds
     if not (isinstance(seeds, (list, tuple)) and seeds and all(_is_int(s) for s in seeds)):
         errors.append(f"seeds must be a non-empty list of integers, got {seeds!r}")
@@ -235,6 +239,14 @@ def _check_grid(c: StudyConfig) -> list[str]:
         if len(set(seeds)) != len(seeds):
             errors.append(f"seeds must not repeat (each seed is one run), got {list(seeds)!r}")
     return errors
+
+
+def _any_visual(rewards: Any) -> bool:
+    """Whether ``rewards`` (a list of names, maybe unknown ones) holds a visual reward."""
+    from visreward.rewards import REWARDS
+
+    names = rewards if isinstance(rewards, (list, tuple)) else ()
+    return any(REWARDS.get(r).visual for r in names if r in REWARDS)
 
 
 def _check_budgets(c: StudyConfig) -> list[str]:
@@ -274,7 +286,9 @@ def _check_training(c: StudyConfig) -> list[str]:
     if c.backend not in BACKENDS:
         errors.append(f"backend must be one of {', '.join(BACKENDS)}, got {c.backend!r}")
     rcs, trained = c.reward_classifiers, c.classifiers
-    if not isinstance(rcs, (list, tuple)) or not rcs or len(set(map(str, rcs))) != len(rcs):
+    if trained == () and not _any_visual(c.rewards):
+        pass  # no classifier, no visual run: nothing reads reward_classifiers
+    elif not isinstance(rcs, (list, tuple)) or not rcs or len(set(map(str, rcs))) != len(rcs):
         errors.append(f"reward_classifiers must be a non-empty list without repeats, got {rcs!r}")
     else:
         for rc in rcs:
