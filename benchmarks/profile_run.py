@@ -4,14 +4,14 @@
         --classifier C.pt --demos D.h5 --demo-ratio 0.5 --steps 3000 --engine sbx
 
 Trains one real run (``visreward train``'s ``train_run``, the packaged recipe, a curve point
-every ``--eval-every`` steps) while a thread samples the training thread's Python stack every
-``--interval`` ms and files each sample under the first part, in the order of
-:data:`PARTS`, whose function is on the stack: JAX's compilations, the learning
-curve's episodes, checkpoints, behaviour cloning, rendering, the classifier's forward,
-replay sampling, the gradient update, the policy's action, the environment step (physics and wrappers), the rest of
-SB3's loop (buffer add, callbacks, logging: "loop"). Time spent in C (MuJoCo, XLA,
-onnxruntime) is filed under the Python frame that called it. Prints a table of ms per
-environment step and the share of each part, and with ``--json PATH`` writes it.
+every ``--eval-every`` steps) while a thread samples the training thread's Python stack
+every ``--interval`` ms and files each sample under the first part, in the order of
+:data:`PARTS`, whose function is on the stack: JAX's compilations, the learning curve's
+episodes, checkpoints, behaviour cloning, rendering, the classifier's forward, replay
+sampling, the gradient update, the policy's action, the environment step (physics and
+wrappers), the rest of SB3's loop (buffer add, callbacks, logging: "loop"). Time spent in C
+(MuJoCo, XLA, onnxruntime) is filed under the Python frame that called it. Prints a table of
+ms per environment step and the share of each part, and with ``--json PATH`` writes it.
 
 Sampling is statistical: a part under about 1% is noise at the default 3000 steps.
 """
