@@ -5,7 +5,9 @@
 # by the regime screening on seeds 0-2 (docs/results/controls.md): there the cloned actor
 # alone (`bc-only`) and the same recipe with a reward of -1 on every step (`constant`) stay
 # far below the visual reward, while with the paper's 10 experts in the learner nothing
-# learns in 10k steps.
+# learns in 10k steps. Budget 15k steps: at 10k the screening's visual-sparse runs gave 77%
+# and 76% on the test episodes (seeds 0 and 1), their curves reaching 100% only at the last
+# points, still closing in (2.4 mm at 10k).
 #
 # Arms, every one with the same demonstrations and the packaged `reacher+demos@sbx` recipe
 # (LayerNorm critic, an actor cloned for 2000 steps, learning_starts 0, no BC term):
@@ -26,7 +28,7 @@ demo_kinds: [noisy-expert]
 controls: [constant, bc-only, no-demo-batch]
 control_rewards: [visual-sparse]
 seeds: [7, 8, 9]
-steps: {reacher-close: 10000}
+steps: {reacher-close: 15000}
 eval_episodes: 100
 curve_every: 1000
 curve_episodes: 10
