@@ -1,0 +1,47 @@
+"""The speed benchmarks run (in-process, tiny budgets) and print what they promise."""
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("sbx") is None,
+                                reason="the sbx engine is installed by scripts/setup.sh")
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_profile_run_files_every_sample_under_a_part(capsys, tmp_path):
+    bench = _load("profile_run")
+    assert bench.classify({"LearningCurve.record", "DummyVecEnv.step_wait"}) == "curve episodes"
+    assert bench.classify({"SAC.train", "ReplayBuffer.sample"}) == "replay sampling"
+    assert bench.classify({"main"}) == "other"
+    out = tmp_path / "p.json"
+    assert bench.main(["--task", "pendulum", "--reward", "dense", "--steps", "300",
+                       "--eval-every", "150", "--eval-episodes", "1", "--json", str(out),
+                       "learning_starts=100", "batch_size=32",
+                       "policy_kwargs={net_arch: [16]}"]) == 0
+    text = capsys.readouterr().out
+    assert "| gradient update |" in text and "| curve episodes |" in text
+    import json
+
+    res = json.loads(out.read_text())
+    assert res["steps"] == 300 and res["ms_per_step"] == pytest.approx(
+        sum(res["parts"].values()), abs=0.01)
+
+
+def test_update_cost_times_every_variant(capsys):
+    bench = _load("update_cost")
+    assert bench.main(["--task", "pendulum", "--fill", "300", "--calls", "2",
+                       "--repeat", "1"]) == 0
+    text = capsys.readouterr().out
+    for name in bench.VARIANTS:
+        assert f"| {name} |" in text
