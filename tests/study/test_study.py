@@ -130,7 +130,7 @@ def test_added_runspec_fields_keep_stored_digests(tmp_path):
     # listed here, not read from RunSpec, so that a field added without joining
     # ADDED_FIELDS (and so changing every stored digest) fails this test
     added = ("tag", "engine", "refine", "refine_every", "queries", "demos", "refine_options",
-             "demo_ratio", "demo_kinds")
+             "demo_ratio", "demo_kinds", "demo_episodes", "control")
     assert added == RunSpec.ADDED_FIELDS
     before = {k: v for k, v in spec.to_dict().items() if k not in added}
     key = json.dumps([before, 5, ""], sort_keys=True, default=str)
