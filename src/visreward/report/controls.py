@@ -52,23 +52,26 @@ def compare(runs: pd.DataFrame, a: str, b: str) -> dict[str, Any]:
     return out
 
 
-def _group_rows(task: str, algo: str, demos: str, g: pd.DataFrame) -> list[str]:
-    rows = []
+def _row(where: str, g: pd.DataFrame, a: str, b: str, above: bool) -> str:
+    """A table row comparing arm ``a`` with ``b`` in the runs ``g`` (:func:`compare`):
+    ``where`` (task, algo, demonstrations), both arms, n, both means, p, the probability of
+    improvement and its CI, with ``above``, whether its CI lies above 0.5, then the notes."""
+    t = compare(g, a, b)
+    poi = t["poi"]
+    pp, ci = ("–", "–") if poi is None else (
+        f"{poi['point']:.3f}", f"[{poi['ci_low']:.3f}, {poi['ci_high']:.3f}]")
+    cells = [where, a, b, str(t["n"]), _pct(t["mean_a"]), _pct(t["mean_b"]), _fmt(t["p"]), pp,
+             ci]
+    if above:
+        cells.append("yes" if poi is not None and poi["ci_low"] > 0.5 else "no")
+    cells.append("; ".join(w for w in (t["warning"], t["why"]) if w))
+    return "| " + " | ".join(cells) + " |"
+
+
+def _group_rows(where: str, g: pd.DataFrame) -> list[str]:
     arms = [a for a in dict.fromkeys(g.arm) if a not in BASELINES and "+" not in a]
-    for arm in arms:
-        for base in BASELINES:
-            if base not in set(g.arm):
-                continue
-            t = compare(g, arm, base)
-            poi = t["poi"]
-            pp, ci = ("–", "–") if poi is None else (
-                f"{poi['point']:.3f}", f"[{poi['ci_low']:.3f}, {poi['ci_high']:.3f}]")
-            above = "yes" if poi is not None and poi["ci_low"] > 0.5 else "no"
-            note = "; ".join(w for w in (t["warning"], t["why"]) if w)
-            rows.append(f"| {task} | {algo} | {demos} | {arm} | {base} | {t['n']} | "
-                        f"{_pct(t['mean_a'])} | {_pct(t['mean_b'])} | {_fmt(t['p'])} | {pp} | "
-                        f"{ci} | {above} | {note} |")
-    return rows
+    return [_row(where, g, arm, base, above=True)
+            for arm in arms for base in BASELINES if base in set(g.arm)]
 
 
 def _pct(v: float | None) -> str:
@@ -110,7 +113,7 @@ def controls_section(df: pd.DataFrame) -> list[str]:
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for (task, algo, demos), g in runs.groupby(["task", "algo", "demos"], sort=False):
-        lines += _group_rows(str(task), str(algo), str(demos), g)
+        lines += _group_rows(f"{task} | {algo} | {demos}", g)
     ablation = ablation_rows(df)
     if ablation:
         lines += [
@@ -137,14 +140,6 @@ def ablation_rows(df: pd.DataFrame) -> list[str]:
     for (task, algo, demos), g in runs.groupby(["task", "algo", "demos"], sort=False):
         for arm in [a for a in dict.fromkeys(g.arm) if a.endswith("+no-demo-batch")]:
             full = arm[: -len("+no-demo-batch")]
-            if full not in set(g.arm):
-                continue
-            t = compare(g, full, arm)
-            poi = t["poi"]
-            pp, ci = ("–", "–") if poi is None else (
-                f"{poi['point']:.3f}", f"[{poi['ci_low']:.3f}, {poi['ci_high']:.3f}]")
-            note = "; ".join(w for w in (t["warning"], t["why"]) if w)
-            rows.append(f"| {task} | {algo} | {demos} | {full} | {arm} | {t['n']} | "
-                        f"{_pct(t['mean_a'])} | {_pct(t['mean_b'])} | {_fmt(t['p'])} | {pp} | "
-                        f"{ci} | {note} |")
+            if full in set(g.arm):
+                rows.append(_row(f"{task} | {algo} | {demos}", g, full, arm, above=False))
     return rows
