@@ -7,7 +7,9 @@
 # they are left out; noisy-expert episodes show the approach from many nearby states
 # (behaviour cloning alone on 200 expert + 50 noisy-expert episodes: 35% success, against
 # 0% on 40 experts alone and 15% on 200; docs/results/demos-in-learner.md. The 40 + 40 mix
-# of this study was not cloned alone when it was chosen; its bc-only control is in
+# of this study was not cloned alone when it was chosen; cloned alone later with the
+# packaged cloning of session 18 (2000 steps, the bc-only control, the same episodes'
+# states and actions through reacher-close), it gives 21.7% on seeds 4-6:
 # docs/results/controls.md). The packaged `reacher+demos@sbx` entry of
 # configs/hyperparams/sac.yaml adds a LayerNorm critic and a behaviour-cloning term.
 #
