@@ -42,7 +42,7 @@ def test_oracle_train_and_evaluate(tmp_path, algo, reward):
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["spec"]["algo"] == algo and "versions" in cfg and "git_commit" in cfg
     rows = list(csv.DictReader((out / "curve.csv").open()))
-    assert [int(r["step"]) for r in rows][:2] == [100, 200]
+    assert [int(r["step"]) for r in rows][:3] == [0, 100, 200]  # step 0: before any RL
     ev = evaluate_run(out, episodes=2, progress=False)
     assert 0.0 <= ev["success_rate"] <= 1.0 and 1 <= ev["mean_episode_length"] <= 100
     assert json.loads((out / "eval.json").read_text())["episodes"] == 2
@@ -71,7 +71,7 @@ def test_resume_continues_from_checkpoint(tmp_path):
     assert not [p for p in out.rglob("*") if ".tmp" in p.name]
     assert res["resumed_from"] == 200 and res["steps"] == 400
     steps = [int(r["step"]) for r in csv.DictReader((out / "curve.csv").open())]
-    assert steps == [100, 200, 300, 400]
+    assert steps == [0, 100, 200, 300, 400]  # no second step-0 point on resume
     with pytest.raises(ConfigError, match="already holds a run"):
         train_run(tiny_spec("sac", steps=400), out)
     # resuming a finished run returns its record untouched
@@ -260,4 +260,5 @@ def test_on_curve_false_stops_training(tmp_path):
                     on_curve=lambda row: seen.append(row["step"]) or False)
     assert seen == [100] and res["steps"] == 100 and res["stopped_early"] is True
     rows = list(csv.DictReader((tmp_path / "r" / "curve.csv").open()))
-    assert [int(r["step"]) for r in rows] == [100] and float(rows[0]["mean_final_measure"]) >= 0
+    # the step-0 point is not a pruning point: the hook sees 100 only
+    assert [int(r["step"]) for r in rows] == [0, 100] and float(rows[1]["mean_final_measure"]) >= 0

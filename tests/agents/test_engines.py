@@ -54,7 +54,7 @@ def test_sbx_run_resumes_from_its_checkpoint_and_buffer(tmp_path):
     state = json.loads((out / "checkpoints" / "step-000000300" / "state.json").read_text())
     assert state["buffer_size"] == 300  # the buffer went on from the 200 it was saved with
     steps = [int(r.split(",")[0]) for r in (out / "curve.csv").read_text().split()[1:]]
-    assert steps == [100, 200, 300]
+    assert steps == [0, 100, 200, 300]
 
 
 def test_action_noise_is_built_once_for_both_engines():
