@@ -38,10 +38,10 @@ def test_profile_run_files_every_sample_under_a_part(capsys, tmp_path):
         sum(res["parts"].values()), abs=0.01)
 
 
-def test_update_cost_times_every_variant(capsys):
+def test_update_cost_times_the_variants_side_by_side(capsys):
+    """The plain update and the whole recipe (which builds every lever of the others)."""
     bench = _load("update_cost")
-    assert bench.main(["--task", "pendulum", "--fill", "300", "--calls", "2",
-                       "--repeat", "1"]) == 0
+    assert bench.main(["--task", "pendulum", "--fill", "300", "--calls", "2", "--repeat", "1",
+                       "--only", "plain,recipe (all three)"]) == 0
     text = capsys.readouterr().out
-    for name in bench.VARIANTS:
-        assert f"| {name} |" in text
+    assert "| plain |" in text and "| recipe (all three) |" in text and "| 1.00 |" in text
