@@ -20,27 +20,14 @@ import pandas as pd
 
 
 def gather(folders: list[Path]) -> pd.DataFrame:
-    """Every run of ``folders`` as rows of ``results.csv``'s columns (demonstration runs
-    only, without refinement)."""
-    from visreward.io import read_json
+    """Every demonstration run without refinement of ``folders``, as rows of
+    ``results.csv`` (:func:`visreward.report.tables.result_row`)."""
+    from visreward.report.tables import RESULT_COLUMNS, result_row
 
-    rows = []
-    for folder in folders:
-        for p in sorted((folder / "runs").glob("**/result.json")):
-            r = read_json(p)
-            s, tr, ev = r["spec"], r["train"], r["eval"]
-            if not s.get("demo_ratio") or s.get("refine", "off") != "off":
-                continue
-            tag = s.get("tag", "")
-            rows.append({
-                "slug": r.get("slug", ""), "task": s["task"], "algo": s["algo"],
-                "reward": s["reward"], "seed": s["seed"], "steps": tr["steps"],
-                "success_rate": ev["success_rate"],
-                "agreement": (tr.get("health") or {}).get("agreement"),
-                "reward_arch": tag, "refine": "off", "demo_ratio": float(s["demo_ratio"]),
-                "control": s.get("control", ""), "demo_episodes": s.get("demo_episodes"),
-            })
-    return pd.DataFrame(rows)
+    rows = [result_row(p, folder / "runs") for folder in folders
+            for p in sorted((folder / "runs").glob("**/result.json"))]
+    df = pd.DataFrame(rows, columns=list(RESULT_COLUMNS))
+    return df[(df.demo_ratio > 0) & (df.refine == "off")].reset_index(drop=True)
 
 
 def main(argv: list[str] | None = None) -> int:

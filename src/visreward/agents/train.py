@@ -132,7 +132,7 @@ def train_run(
         refining = prepare_refinement(spec, classifier, demos)
         classifier = refining.clf
     _check_needs_demos(spec, params, interveners)
-    _check_control(spec, params, interveners)
+    _check_control_recipe(spec, params, interveners)
     check_demo_batch(spec.batch_demo_ratio, int(params.get("batch_size", 256)))
     learner_demos = prepare_learner_demos(spec, classifier, demos) if spec.demo_ratio else None
     ensure_dir(out, "run folder")
@@ -154,8 +154,8 @@ def _check_needs_demos(spec: RunSpec, params: dict[str, Any],
                           f"needs demo_ratio > 0 (--demo-ratio R)")
 
 
-def _check_control(spec: RunSpec, params: dict[str, Any],
-                   interveners: Sequence[Intervener] | None) -> None:
+def _check_control_recipe(spec: RunSpec, params: dict[str, Any],
+                          interveners: Sequence[Intervener] | None) -> None:
     """A ``bc-only`` control needs a cloned actor to evaluate; no control takes
     interventions (they would add demonstration rows to a batch that has none)."""
     if spec.control == "bc-only" and not params.get("bc_pretrain_steps"):

@@ -13,9 +13,10 @@ from typing import Any
 import pandas as pd
 
 from visreward.io import read_json, write_text_atomic
-from visreward.report.controls import arm_label, controls_section, demo_set
+from visreward.report.controls import arm_label, controls_section
 from visreward.report.curves import plot_curves
 from visreward.report.stats import (
+    REWARD_PAIRS,
     improvement,
     paired,
     reward_tests,
@@ -45,12 +46,8 @@ NO_MATRIX = "– (runs missing for a full matrix)"
 """In place of a probability of improvement that rliable cannot give: it needs, for both
 sides, runs with a result on every task (a full runs x tasks matrix; rliable and
 :mod:`visreward.report.stats` raise nothing without one, they leave the figure out)."""
-POI_PAIRS = (("dense", "sparse"), ("visual-dense", "visual-sparse"), ("dense", "visual-dense"))
-"""The rewards whose probability of improvement :func:`rliable_estimates` gives (its list)."""
-
-
 def _poi_notes(df: pd.DataFrame, est: dict[str, Any]) -> list[str]:
-    """A line for each of :data:`POI_PAIRS` whose rewards the study trained but whose
+    """A line for each of :data:`REWARD_PAIRS` whose rewards the study trained but whose
     probability of improvement is missing, naming the two matrices' sizes."""
     iqm, poi = est.get("iqm", {}), est.get("probability_of_improvement", {})
     present = set(df.reward)
@@ -61,7 +58,7 @@ def _poi_notes(df: pd.DataFrame, est: dict[str, Any]) -> list[str]:
 
     return [f"P({a} > {b}): {NO_MATRIX}: runs x tasks with a result on every task, "
             f"{a} {size(a)}, {b} {size(b)}"
-            for a, b in POI_PAIRS if {a, b} <= present and f"P({a} > {b})" not in poi]
+            for a, b in REWARD_PAIRS if {a, b} <= present and f"P({a} > {b})" not in poi]
 
 
 def _stats_section(df: pd.DataFrame) -> list[str]:
@@ -242,7 +239,7 @@ def _demos_section(root: Path, df: pd.DataFrame) -> list[str]:
         "| steps/s |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    label = arm_label(df) + demo_set(df).map(lambda d: d[d.index(" x "):] if " x " in d else "")
+    label = arm_label(df) + df.demo_episodes.map(lambda n: "" if pd.isna(n) else f" x {int(n)}")
     for (task, algo, reward), g in df.assign(label=label).groupby(
             ["task", "algo", "label"], sort=False):
         for ratio in ratios:

@@ -9,6 +9,9 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+REWARD_PAIRS = (("dense", "sparse"), ("visual-dense", "visual-sparse"), ("dense", "visual-dense"))
+"""The paper's reward comparisons: the Wilcoxon tests of :func:`reward_tests` and the
+probabilities of improvement of :func:`rliable_estimates`."""
 MIN_N_WILCOXON = 6
 """With fewer than 6 pairs, an exact two-sided Wilcoxon test cannot reach p < 0.05."""
 
@@ -54,7 +57,7 @@ def reward_tests(df: pd.DataFrame) -> list[dict[str, Any]]:
     without PPO), paired on (task, algorithm, seed); algorithm ranking paired on (task,
     reward, seed)."""
     out = []
-    for a, b in (("dense", "sparse"), ("visual-dense", "visual-sparse"), ("dense", "visual-dense")):
+    for a, b in REWARD_PAIRS:
         for label, sub in (("with PPO", df), ("without PPO", df[df.algo != "ppo"])):
             x, y = paired(sub, "reward", a, b, "success_rate", ("task", "algo", "seed"))
             out.append({"comparison": f"{a} vs {b}", "subset": label, **wilcoxon(x, y)})
@@ -97,7 +100,7 @@ def rliable_estimates(df: pd.DataFrame, reps: int = 2000, seed: int = 0) -> dict
         }
     }
     poi = {}
-    for a, b in (("dense", "sparse"), ("visual-dense", "visual-sparse"), ("dense", "visual-dense")):
+    for a, b in REWARD_PAIRS:
         if a in scores and b in scores and scores[a].shape == scores[b].shape:
             pairs = {f"{a},{b}": (scores[a], scores[b])}
             p, c = rly.get_interval_estimates(

@@ -69,46 +69,48 @@ def _arch_of(spec: dict[str, Any]) -> str:
     return stem[len(prefix):] if stem.startswith(prefix) else stem
 
 
+def result_row(path: Path, runs: Path) -> dict[str, Any]:
+    """One row of ``results.csv`` (:data:`RESULT_COLUMNS`) from the ``result.json`` at
+    ``path``, a run of the study whose run folders are under ``runs``."""
+    r = read_json(path)
+    s, ev, tr = r["spec"], r["eval"], r["train"]
+    health = tr.get("health") or {}
+    return {
+        "slug": r.get("slug") or path.parent.relative_to(runs).as_posix(),
+        "task": s["task"],
+        "algo": s["algo"],
+        "reward": s["reward"],
+        "seed": s["seed"],
+        "steps": tr["steps"],
+        "success_rate": ev["success_rate"],
+        "mean_episode_length": ev["mean_episode_length"],
+        "test_ms_per_step": ev["test_ms_per_step"],
+        "train_wall_s": tr["wall_s"],
+        "steps_per_s": tr["steps_per_s"],
+        "agreement": health.get("agreement"),
+        "exploitation_suspected": health.get("exploitation_suspected"),
+        "classifier": Path(s["classifier"]).stem if s.get("classifier") else "",
+        "reward_arch": _arch_of(s),
+        "refine": s.get("refine", "off"),
+        "labels_used": (tr.get("refine") or {}).get("labels_used", 0),
+        "demo_ratio": float(s.get("demo_ratio", 0.0)),
+        "skill_step": (tr.get("time_to_skill") or {}).get("step"),
+        "skill_wall_s": (tr.get("time_to_skill") or {}).get("wall_s"),
+        "first_skill_step": (tr.get("first_point_at_skill")
+                             or tr.get("time_to_skill") or {}).get("step"),
+        "control": s.get("control", ""),
+        "demo_episodes": s.get("demo_episodes"),
+    }
+
+
 def gather_results(root: str | Path, paths: Iterable[Path] | None = None) -> pd.DataFrame:
     """The given ``result.json`` files (default: every ``runs/**/result.json``) into
     ``results.csv`` (written atomically). A study passes its current grid's results
     (``visreward.study.current_results``) so that renamed or stale runs stay out."""
     root = Path(root)
-    rows = []
     if paths is None:
         paths = (root / "runs").glob("**/result.json")
-    for p in sorted(paths):
-        r = read_json(p)
-        s, ev, tr = r["spec"], r["eval"], r["train"]
-        health = tr.get("health") or {}
-        rows.append(
-            {
-                "slug": r.get("slug") or p.parent.relative_to(root / "runs").as_posix(),
-                "task": s["task"],
-                "algo": s["algo"],
-                "reward": s["reward"],
-                "seed": s["seed"],
-                "steps": tr["steps"],
-                "success_rate": ev["success_rate"],
-                "mean_episode_length": ev["mean_episode_length"],
-                "test_ms_per_step": ev["test_ms_per_step"],
-                "train_wall_s": tr["wall_s"],
-                "steps_per_s": tr["steps_per_s"],
-                "agreement": health.get("agreement"),
-                "exploitation_suspected": health.get("exploitation_suspected"),
-                "classifier": Path(s["classifier"]).stem if s.get("classifier") else "",
-                "reward_arch": _arch_of(s),
-                "refine": s.get("refine", "off"),
-                "labels_used": (tr.get("refine") or {}).get("labels_used", 0),
-                "demo_ratio": float(s.get("demo_ratio", 0.0)),
-                "skill_step": (tr.get("time_to_skill") or {}).get("step"),
-                "skill_wall_s": (tr.get("time_to_skill") or {}).get("wall_s"),
-                "first_skill_step": (tr.get("first_point_at_skill")
-                                     or tr.get("time_to_skill") or {}).get("step"),
-                "control": s.get("control", ""),
-                "demo_episodes": s.get("demo_episodes"),
-            }
-        )
+    rows = [result_row(p, root / "runs") for p in sorted(paths)]
     df = pd.DataFrame(rows, columns=list(RESULT_COLUMNS))
     with atomic_path(root / "results.csv") as tmp:
         df.to_csv(tmp, index=False)

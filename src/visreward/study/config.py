@@ -338,9 +338,13 @@ def _check_demo_rewards(c: StudyConfig) -> list[str]:
         for r in c.demo_rewards if r in REWARDS and r not in c.rewards]
 
 
-STUDY_CONTROLS = ("constant", "bc-only", "no-demo-batch")
-"""``controls`` values: the ``constant`` reward and the run controls of
-:data:`visreward.agents.spec.CONTROLS`."""
+def study_controls() -> tuple[str, ...]:
+    """``controls`` values: the control rewards (``constant``) and the run controls of
+    :data:`visreward.agents.spec.CONTROLS` (imported here, not at start-up)."""
+    from visreward.agents.spec import CONTROLS
+    from visreward.rewards import CONTROL_REWARDS
+
+    return (*CONTROL_REWARDS, *CONTROLS)
 
 
 def _check_controls(c: StudyConfig) -> list[str]:
@@ -350,12 +354,12 @@ def _check_controls(c: StudyConfig) -> list[str]:
     n = c.demo_episodes
     if n is not None and (not _is_int(n) or n < 1):
         errors.append(f"demo_episodes must be an integer >= 1 or null, got {n!r}")
-    ctl = c.controls
+    ctl, allowed = c.controls, study_controls()
     if not isinstance(ctl, (list, tuple)):
-        return [*errors, f"controls must be a list of {', '.join(STUDY_CONTROLS)}, got {ctl!r}"]
-    bad = [x for x in ctl if x not in STUDY_CONTROLS]
+        return [*errors, f"controls must be a list of {', '.join(allowed)}, got {ctl!r}"]
+    bad = [x for x in ctl if x not in allowed]
     if bad:
-        errors.append(f"controls {bad} are not controls; allowed: {', '.join(STUDY_CONTROLS)}")
+        errors.append(f"controls {bad} are not controls; allowed: {', '.join(allowed)}")
     if len(set(map(str, ctl))) != len(ctl):
         errors.append(f"controls must not repeat one, got {list(ctl)!r}")
     ratios = c.demo_ratio if isinstance(c.demo_ratio, (list, tuple)) else ()

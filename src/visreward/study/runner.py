@@ -55,6 +55,14 @@ def _demo_fields(cfg: StudyConfig, ratio: float) -> dict[str, Any]:
     return {"demo_ratio": float(ratio), "demo_kinds": kinds, "demo_episodes": cfg.demo_episodes}
 
 
+def _run_controls(cfg: StudyConfig, reward: str, ratio: float, mode: str) -> tuple[str, ...]:
+    """The runs of one grid cell: the run itself (control ``""``) and, for a demonstration
+    run without refinement of a reward in ``control_rewards``, its ``no-demo-batch`` arm."""
+    ablate = ("no-demo-batch" in cfg.controls and ratio and mode == "off"
+              and (cfg.control_rewards is None or reward in cfg.control_rewards))
+    return ("", "no-demo-batch") if ablate else ("",)
+
+
 def _control_specs(cfg: StudyConfig, task: str, algo: str) -> list[RunSpec]:
     """The ``constant`` and ``bc-only`` controls of one task x algorithm: one run per
     demonstration ratio > 0 and seed."""
@@ -90,10 +98,6 @@ def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
                 for arch, mode, ratio, seed in itertools.product(
                     cfg.reward_classifiers if visual else (None,), modes, ratios, cfg.seeds
                 ):
-                    controls = ("", "no-demo-batch") if ratio and mode == "off" and (
-                        "no-demo-batch" in cfg.controls) and (
-                        cfg.control_rewards is None or reward in cfg.control_rewards
-                    ) else ("",)
                     specs += [
                         RunSpec(
                             task=task,
@@ -112,7 +116,7 @@ def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
                             **_demo_fields(cfg, ratio),
                             control=control,
                         )
-                        for control in controls
+                        for control in _run_controls(cfg, reward, ratio, mode)
                     ]
             if off_policy:
                 specs += _control_specs(cfg, task, algo)
