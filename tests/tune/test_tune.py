@@ -43,6 +43,20 @@ def _states_so_far(folder):
         return []
 
 
+def _running_with_params(folder, n):
+    """Whether a trial is running with all ``n`` of its parameters drawn (a trial killed
+    between Optuna's ask and its draws has none to try again)."""
+    try:
+        with contextlib.closing(sqlite3.connect(f"file:{folder / 'tune.db'}?mode=ro",
+                                                uri=True)) as con:
+            rows = con.execute("SELECT COUNT(p.param_id) FROM trials t LEFT JOIN "
+                               "trial_params p ON p.trial_id = t.trial_id WHERE "
+                               "t.state = 'RUNNING' GROUP BY t.trial_id").fetchall()
+    except sqlite3.OperationalError:
+        return False
+    return any(r[0] == n for r in rows)
+
+
 def test_tune_writes_outputs_and_resumes_after_kill(tmp_path):
     out = tmp_path / "tune"
     cmd = [sys.executable, "-m", "visreward.cli", "tune", *ARGS, "--trials", "3",
@@ -52,7 +66,7 @@ def test_tune_writes_outputs_and_resumes_after_kill(tmp_path):
     deadline, states = time.time() + 600, []
     while time.time() < deadline and proc.poll() is None:  # kill once one trial finished
         states = _states_so_far(out)  # and the next began
-        if "COMPLETE" in states and "RUNNING" in states:
+        if "COMPLETE" in states and _running_with_params(out, 3):
             break
         time.sleep(0.5)
     assert proc.poll() is None, proc.stdout.read().decode()  # still running: kill it

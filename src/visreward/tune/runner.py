@@ -217,11 +217,11 @@ def run_trial(item: TrialItem) -> dict[str, Any]:
     study = _load_study(cfg, folder, item.sampler_seed)
     trial = study.ask()
     space = cfg.search_space
-    task = get_task(cfg.task, threshold=cfg.threshold)
     run_dir = trial_dir(folder, trial.number)
     t0 = time.perf_counter()
     try:
-        values = space.sample(trial)
+        values = space.sample(trial)  # first: a trial killed after its draws is retried
+        task = get_task(cfg.task, threshold=cfg.threshold)
         spec = cfg.spec(space.overrides(cfg.task, values))
         trial.set_user_attr("run_dir", str(run_dir.relative_to(folder)))
         if run_dir.exists():  # left by a tune whose database is gone: kept aside
@@ -342,5 +342,7 @@ def _recover_killed(study: Any, log: Any) -> None:
         study._storage.set_trial_state_values(t._trial_id, optuna.trial.TrialState.FAIL)
         if t.params:
             study.enqueue_trial(t.params, skip_if_exists=False)
+        again = ("its parameters tried again" if t.params else
+                 "it was stopped before drawing its parameters, so none are tried again")
         log(f"tune: trial {t.number} was running when its tune was stopped: recorded as "
-            f"failed, its parameters tried again")
+            f"failed, {again}")
