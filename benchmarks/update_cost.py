@@ -27,6 +27,10 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "demo rows": {"demo_ratio": 0.5},
     "demo rows + BC term": {"demo_ratio": 0.5, "bc_weight": 5},
     "recipe (all three)": {"layer_norm": True, "demo_ratio": 0.5, "bc_weight": 5},
+    "recipe, [256, 256]": {"layer_norm": True, "demo_ratio": 0.5, "bc_weight": 5,
+                           "net_arch": [256, 256]},
+    "recipe, [256, 256], batch 256": {"layer_norm": True, "demo_ratio": 0.5, "bc_weight": 5,
+                                      "net_arch": [256, 256], "batch_size": 256},
 }
 """Name -> the changes from the task's entry."""
 
@@ -41,7 +45,10 @@ def _model(task: str, change: dict[str, Any], fill: int, seed: int) -> Any:
     kwargs = dict(params.get("policy_kwargs") or {})
     if change.get("layer_norm"):
         kwargs["layer_norm"] = True
+    if "net_arch" in change:
+        kwargs["net_arch"] = change["net_arch"]
     params = {**params, "policy_kwargs": kwargs, "learning_starts": 0,
+              **({"batch_size": change["batch_size"]} if "batch_size" in change else {}),
               **({"bc_weight": change["bc_weight"]} if "bc_weight" in change else {})}
     spec = RunSpec(task=task, algo="sac", reward="dense", seed=seed, steps=10, engine="sbx")
     env = env_factory(spec, render=False)()

@@ -633,8 +633,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     func: Handler = args.func
     try:
+        from visreward.devices import requested
         from visreward.plugins import load_plugins
 
+        requested()  # a bad VISREWARD_DEVICE: one error before any work
         load_plugins(args.plugin)
         return func(args)
     except VisrewardError as exc:

@@ -60,10 +60,11 @@ def origin() -> dict[str, str]:
 def provenance() -> dict[str, Any]:
     """Versions, commit, author, and the plugins loaded in this process (where a task of
     one's own came from: see :mod:`visreward.plugins`)."""
+    from visreward.devices import devices
     from visreward.plugins import plugin_records
 
     return {"versions": package_versions(), "git_commit": git_commit(), "written_by": origin(),
-            "plugins": plugin_records()}
+            "plugins": plugin_records(), "devices": devices()}
 
 
 def foreign_origin(recorded: dict[str, Any] | None) -> str | None:

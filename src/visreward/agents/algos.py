@@ -18,6 +18,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
 from visreward.agents.engines import ALGORITHMS, DEFAULT_ENGINE, get_engine
+from visreward.devices import torch_device
 from visreward.errors import ConfigError
 
 ACTION_NOISE: dict[str, Any] = {
@@ -203,7 +204,7 @@ def build_model(
             seed=seed,
             tensorboard_log=tensorboard_log,
             verbose=verbose,
-            device="cpu",
+            device=torch_device(),
             **kwargs,
             **(extra or {}),
         )

@@ -99,6 +99,9 @@ def set_xla_threads(threads: int) -> None:
     """XLA's CPU threads: one thread runs ops inline (no Eigen pool), N > 1 caps the pool.
     Takes effect only before JAX is first imported in the process; a flag already in
     ``XLA_FLAGS`` (set by the user) is kept."""
+    from visreward.devices import hold_jax_to_cpu
+
+    hold_jax_to_cpu()
     flags = os.environ.get("XLA_FLAGS", "")
     if "intra_op_parallelism_threads" in flags:
         return

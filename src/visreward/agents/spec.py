@@ -15,6 +15,7 @@ from visreward.agents.algos import ALGORITHMS
 from visreward.agents.demo_buffer import check_demo_kinds, check_demo_ratio
 from visreward.agents.engines import DEFAULT_ENGINE, get_engine
 from visreward.agents.interventions import Intervene, Intervener
+from visreward.devices import torch_device
 from visreward.errors import ConfigError, VisrewardError
 from visreward.io import write_json_atomic  # noqa: F401  (re-exported for old imports)
 from visreward.refine.modes import RefineSettings, check_refine_mode
@@ -278,7 +279,7 @@ def load_model(algo: str, path: Path, engine: str = DEFAULT_ENGINE, **kwargs: An
     if not path.exists():
         raise CheckpointError(f"model {str(path)!r} does not exist")
     try:
-        return get_engine(engine).algo_class(algo).load(path, device="cpu", **kwargs)
+        return get_engine(engine).algo_class(algo).load(path, device=torch_device(), **kwargs)
     except VisrewardError:
         raise
     except Exception as exc:  # zipfile, pickle, torch, JAX and SB3 errors alike

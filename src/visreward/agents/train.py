@@ -63,6 +63,7 @@ from visreward.agents.spec import (
     load_classifier,
     make_vec_env,
 )
+from visreward.devices import torch_device
 from visreward.errors import CheckpointMismatch, ConfigError, warn
 from visreward.io import atomic_path, ensure_dir, read_json, remove_leftovers, write_json_atomic
 from visreward.locks import FolderLock
@@ -240,7 +241,7 @@ def _model(spec: RunSpec, out: Path, params: dict[str, Any], venv: Any, resume: 
     cls = model_class(spec.algo, spec.engine, params)
 
     def load(ref: CheckpointRef) -> Any:
-        m = cls.load(ref.model, env=venv, device="cpu")
+        m = cls.load(ref.model, env=venv, device=torch_device())
         if isinstance(m, OffPolicyAlgorithm) and ref.buffer.exists():
             m.load_replay_buffer(ref.buffer)
         if learner_demos is not None and not getattr(m.replay_buffer, "demo_size", 0):

@@ -89,14 +89,17 @@ class _ProbModule(nn.Module):
 
 
 class TorchEngine:
-    """PyTorch inference under ``torch.inference_mode`` with ``num_threads`` threads."""
+    """PyTorch inference under ``torch.inference_mode`` with ``num_threads`` threads, on
+    ``device`` (the CPU unless given: :func:`visreward.devices.torch_device` picks a GPU)."""
 
     name = "torch"
 
     def __init__(self, model: nn.Module, num_threads: int | None = None, *,
-                 channels_last: bool = True, reorder_bn: bool = True) -> None:
-        self.model = inference_copy(model, reorder_bn=reorder_bn, channels_last=channels_last)
-        self.num_threads = num_threads
+                 channels_last: bool = True, reorder_bn: bool = True,
+                 device: str = "cpu") -> None:
+        self.model = inference_copy(model, reorder_bn=reorder_bn,
+                                    channels_last=channels_last).to(device)
+        self.num_threads, self.device = num_threads, device
 
     def __call__(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """frames (N, H, W, 3) uint8 -> (probability (N,), progress (N,) or None) float32."""
@@ -107,14 +110,18 @@ class TorchEngine:
                 ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         """Like ``__call__``, plus the trunk's output ``model.embed`` (N, C, h, w) float32."""
         with torch_threads(self.num_threads), torch.inference_mode():
-            x = torch.from_numpy(frames)
+            x = torch.from_numpy(frames).to(self.device)
             emb = self.model.embed(x) if embedding else None  # type: ignore[operator]
             logit, progress = (self.model.from_embedding(emb)  # type: ignore[operator]
                                if emb is not None else self.model(x))
-            prob = torch.sigmoid(logit).numpy().astype(np.float32, copy=False)
-            prog = None if progress is None else progress.numpy().astype(np.float32, copy=False)
-            e = None if emb is None else emb.contiguous().numpy().astype(np.float32, copy=False)
+            prob = _numpy(torch.sigmoid(logit))
+            prog = None if progress is None else _numpy(progress)
+            e = None if emb is None else _numpy(emb.contiguous())
         return prob, prog, e
+
+
+def _numpy(t: torch.Tensor) -> np.ndarray:
+    return t.cpu().numpy().astype(np.float32, copy=False)
 
 
 class OnnxEngine:
@@ -177,11 +184,18 @@ class OnnxEngine:
 
 def make_engine(model: nn.Module, engine: str = "auto", num_threads: int | None = None,
                 *, image_size: int = 160, embedding: bool = False) -> TorchEngine | OnnxEngine:
-    """Build the named engine; ``"auto"`` tries onnxruntime, then plain PyTorch."""
+    """Build the named engine; ``"auto"`` takes PyTorch on the GPU where
+    :func:`~visreward.devices.torch_device` finds one, else tries onnxruntime (CPU), then
+    plain PyTorch."""
+    from visreward.devices import torch_device
+
     if engine not in ENGINES:
         raise ConfigError(f"engine must be one of {ENGINES}, got {engine!r}")
     if num_threads is not None and num_threads < 1:
         raise ConfigError(f"num_threads must be >= 1, got {num_threads}")
+    device = torch_device()
+    if engine != "onnx" and device != "cpu":
+        return TorchEngine(model, num_threads, device=device)
     if engine in ("onnx", "auto"):
         try:
             return OnnxEngine(model, num_threads, image_size=image_size, embedding=embedding)

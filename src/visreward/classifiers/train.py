@@ -43,6 +43,7 @@ from visreward.classifiers.engines import torch_threads
 from visreward.classifiers.metrics import classification_metrics, evaluate_classifier
 from visreward.classifiers.models import ArchConfig, build_model, resolve_arch
 from visreward.demos.dataset import DemoDataset, FrameSet
+from visreward.devices import torch_device
 from visreward.errors import ConfigError, DatasetError
 from visreward.io import write_json_atomic
 
@@ -160,6 +161,12 @@ def _seeded(seed: int, num_threads: int | None) -> Iterator[None]:
             torch.use_deterministic_algorithms(was_det)
 
 
+def _on(model: nn.Module, *tensors: torch.Tensor) -> tuple[torch.Tensor, ...]:
+    """``tensors`` moved to ``model``'s device (a no-op on the CPU)."""
+    dev = next(model.parameters()).device
+    return tuple(t.to(dev, non_blocking=True) for t in tensors)
+
+
 def _loss(model: nn.Module, frames: torch.Tensor, success: torch.Tensor,
           progress: torch.Tensor, cfg: TrainConfig,
           pos_weight: torch.Tensor | None) -> tuple[torch.Tensor, float, float]:
@@ -187,7 +194,7 @@ def _recompute_bn_stats(model: nn.Module, fs: FrameSet, batch_size: int) -> None
     with torch.no_grad():
         for frames, _, _ in Batches(fs, batch_size, shuffle=False):
             if len(frames) > 1:
-                model(frames)
+                model(*_on(model, frames))
     for bn, momentum in zip(bns, momenta, strict=True):
         bn.momentum = momentum
 
@@ -198,7 +205,7 @@ def _validate(model: nn.Module, fs: FrameSet, batch_size: int) -> dict[str, floa
     logits = []
     with torch.inference_mode():
         for frames, _, _ in Batches(fs, 4 * batch_size, shuffle=False):
-            logits.append(model(frames)[0])
+            logits.append(model(*_on(model, frames))[0].cpu())
     logit = torch.cat(logits)
     y = torch.from_numpy(fs.success.astype(np.float32))
     out = {"val_bce": float(F.binary_cross_entropy_with_logits(logit, y))}
@@ -260,6 +267,7 @@ def _epoch(model: nn.Module, opt: torch.optim.Optimizer, tr: FrameSet, cfg: Trai
     for frames, success, progress in Batches(tr, cfg.batch_size, shuffle=True, rng=rng):
         if cfg.augment:
             frames = augment_batch(frames, gen, pad=cfg.augment_shift)
+        frames, success, progress = _on(model, frames, success, progress)
         loss, bce, mse = _loss(model, frames, success, progress, cfg, pw)
         opt.zero_grad(set_to_none=True)
         loss.backward()
@@ -340,12 +348,14 @@ def train_classifier(train: DemoDataset, arch: str | ArchConfig = "tcnn", *,
     pw: torch.Tensor | None = None
     if cfg.pos_weight is not None:
         w = class_balance_weight(tr.success) if cfg.pos_weight == "balanced" else cfg.pos_weight
-        pw = torch.tensor(float(w))
+        pw = torch.tensor(float(w), device=torch_device())
     history = TrainHistory()
     start = time.perf_counter()
     with _seeded(cfg.seed, cfg.num_threads):
         model = build_model(arch_cfg)  # contiguous: faster than channels_last to train here
-        _fit(model, tr, va, cfg, pw, f"{train.task_name}/{arch_name}", history)
+        _fit(model.to(torch_device()), tr, va, cfg, pw, f"{train.task_name}/{arch_name}",
+             history)
+        model.to("cpu")  # saved and scored from the CPU
     history.seconds = time.perf_counter() - start
     best = history.records[history.best_epoch - 1] if history.best_epoch else {}
     metrics = {k: v for k, v in best.items() if k.startswith("val_")}
