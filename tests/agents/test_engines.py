@@ -1,6 +1,10 @@
 """The SBX (JAX) engine beside SB3: the same configs, callbacks, checkpoints, evaluation."""
 
+import csv
 import json
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -90,3 +94,33 @@ def test_study_config_takes_the_engine():
     assert parse_config({**ok, "engine": "sbx"}).engine == "sbx"
     with pytest.raises(ConfigError, match="engine: unknown engine 'torch'"):
         parse_config({**ok, "engine": "torch"})
+
+
+
+def _train_in_a_process(out, cache):
+    """A tiny SBX SAC run in its own process (its own JAX), with the cache ``cache``."""
+    cmd = [sys.executable, "-m", "visreward.cli", "train", "--task", "pendulum", "--algo",
+           "sac", "--engine", "sbx", "--reward", "dense", "--steps", "150", "--eval-every", "150",
+           "--eval-episodes", "1", "--seed", "0", "--out", str(out), "--quiet",
+           "learning_starts=100", "policy_kwargs={net_arch: [16, 16]}"]
+    r = subprocess.run(cmd, env={**os.environ, "VISREWARD_JAX_CACHE": str(cache)},
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    with (out / "curve.csv").open() as f:
+        return [{k: v for k, v in row.items() if k != "wall_s"} for row in csv.DictReader(f)]
+
+
+def test_the_jax_compile_cache_is_filled_once_and_changes_nothing(tmp_path):
+    """The first run fills the persistent compilation cache, the second loads from it, and
+    both give the same curve; ``off`` leaves JAX without one."""
+    cache = tmp_path / "jax-cache"
+    first = _train_in_a_process(tmp_path / "run0", cache)
+    entries = sorted(p.name for p in cache.iterdir())
+    assert entries, "no compiled program was cached"
+    assert _train_in_a_process(tmp_path / "run1", cache) == first
+    assert sorted(p.name for p in cache.iterdir()) == entries  # loaded, not compiled again
+    probe = ("from visreward.agents.engines import get_engine; get_engine('sbx')"
+             ".algo_class('sac'); import jax; print(jax.config.jax_compilation_cache_dir)")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         env={**os.environ, "VISREWARD_JAX_CACHE": "off"}, check=True)
+    assert out.stdout.strip() in ("None", "")

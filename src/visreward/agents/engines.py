@@ -71,6 +71,8 @@ class Engine:
                 f"engine {self.name!r} needs {self.module} ({exc}); install it with: "
                 f"{self.install}"
             ) from None
+        if self.name == "sbx":
+            enable_jax_compile_cache()
         return getattr(mod, algo.upper())
 
     def translate(self, algo: str, params: dict[str, Any]) -> dict[str, Any]:
@@ -108,6 +110,29 @@ def set_xla_threads(threads: int) -> None:
     extra = f"--xla_cpu_multi_thread_eigen={'false' if threads <= 1 else 'true'} "
     extra += f"intra_op_parallelism_threads={max(1, threads)}"
     os.environ["XLA_FLAGS"] = f"{flags} {extra}".strip()
+
+
+COMPILE_CACHE_ENV = "VISREWARD_JAX_CACHE"
+"""Folder of JAX's persistent compilation cache (default ``~/.cache/visreward/jax``);
+``off`` turns it off."""
+
+
+def enable_jax_compile_cache() -> None:
+    """JAX's persistent compilation cache: an update jitted by one run is loaded, not
+    compiled again, by every later run of the same networks and batch shapes (on any
+    process; JAX keys each entry by the program, its shapes, the backend and JAX's
+    version). The same compiled program runs, so a run computes what it did; only the
+    compile time goes (3-12 s a run, docs/results/speed.md)."""
+    where = os.environ.get(COMPILE_CACHE_ENV, "")
+    if where.lower() == "off":
+        return
+    import jax
+
+    if jax.config.jax_compilation_cache_dir:  # set by the user or already here
+        return
+    folder = where or os.path.join(os.path.expanduser("~"), ".cache", "visreward", "jax")
+    jax.config.update("jax_compilation_cache_dir", folder)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
 
 
 def pin_worker_threads(threads: int) -> None:
