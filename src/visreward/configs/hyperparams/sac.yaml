@@ -62,8 +62,13 @@ fetch-reach:
 # 2000 steps of behaviour cloning that acts from the first step (oracle sparse reward,
 # seeds 0-2, 10k steps, 100 test episodes each): 99 / 96 / 100% (mean 98.3%) and 80% on
 # the curve at 1k steps, against 94 / 78 / 85% (85.7%) and 2k without it.
+# Session 20 (issue 34) made its networks [256, 256] and its batch 256, about a third of
+# the gradient update's cost (benchmarks/update_cost.py: 18.9 against 65.5 ms per step on
+# one core), by the same A/B on the same seeds: 100 / 100 / 100% (the curve at 80-100% from
+# step 0, 100% from 2k) against 99 / 96 / 100% (docs/results/speed.md).
 fetch-reach+demos@sbx:
-  policy_kwargs: {net_arch: [400, 300], layer_norm: true}
+  policy_kwargs: {net_arch: [256, 256], layer_norm: true}
+  batch_size: 256
   bc_weight: 5
   bc_pretrain_steps: 2000
   learning_starts: 0

@@ -4,6 +4,9 @@
 # demonstrations (`bc_pretrain_steps`) that acts from the first step (`learning_starts:
 # 0`). robot-fetch-close ran the previous entry (no cloned actor): 85.7% with
 # demonstrations.
+# Its stored results (docs/results/robot/fetch-close-v2/) ran the entry's [400, 300]
+# networks and batch 512; since session 20 the entry has [256, 256] and batch 256
+# (superseded.json there), so a rerun of this preset redoes its demonstration runs.
 #
 # Seeds 4-6: the A/B runs that chose the recipe used seeds 0-2, and the tuning seed 0.
 # Everything else is robot-fetch-close's: view fetch-reach-close, its classifier trained
