@@ -34,9 +34,11 @@ RECIPES: dict[str, list[str]] = {
                     "--reward", "visual-sparse", "--demo-ratio", "0.5"],
     "fetch-oracle": ["--task", "fetch-reach", "--algo", "sac", "--engine", "sbx",
                      "--reward", "dense"],
+    "pendulum-oracle": ["--task", "pendulum", "--algo", "sac", "--engine", "sbx",
+                        "--reward", "dense"],
 }
 """Name -> ``visreward train`` arguments (robot-fetch-close-v2's demonstration arm; the
-tuned Fetch entry with the oracle's dense reward)."""
+tuned Fetch entry with the oracle's dense reward; a quick check of the benchmark itself)."""
 
 
 def export_src(commit: str, into: Path) -> Path:

@@ -45,3 +45,17 @@ def test_update_cost_times_the_variants_side_by_side(capsys):
                        "--only", "plain,recipe (all three)"]) == 0
     text = capsys.readouterr().out
     assert "| plain |" in text and "| recipe (all three) |" in text and "| 1.00 |" in text
+
+
+def test_versus_commit_trains_both_sides_and_prints_the_ratio(capsys):
+    """The base side is the committed tree exported from git (HEAD here), the other this
+    checkout; both train for real and the ratio of their steps/s is printed."""
+    bench = _load("versus_commit")
+    assert bench.main(["--base", "HEAD", "--recipe", "pendulum-oracle", "--steps", "200",
+                       "--eval-every", "200", "--runs", "1", "learning_starts=100",
+                       "policy_kwargs={net_arch: [16]}"]) == 0
+    out = capsys.readouterr().out
+    assert "| HEAD |" in out and "| this checkout |" in out
+    assert "ratio (this checkout / HEAD): " in out
+    with pytest.raises(SystemExit):
+        bench.main(["--recipe", "fetch-demos"])  # no --demos: refused before any run
