@@ -59,3 +59,20 @@ def test_versus_commit_trains_both_sides_and_prints_the_ratio(capsys):
     assert "ratio (this checkout / HEAD): " in out
     with pytest.raises(SystemExit):
         bench.main(["--recipe", "fetch-demos"])  # no --demos: refused before any run
+
+
+def test_device_profile_prints_the_classifier_stage_and_the_run(capsys, tmp_path):
+    """The GPU machine's script, run here on the CPU at a tiny budget: it records, trains,
+    times the forward and profiles a demonstration run, and names the devices."""
+    bench = _load("device_profile")
+    out = tmp_path / "d.json"
+    assert bench.main(["--task", "pendulum", "--episodes", "2", "--steps", "200",
+                       "--eval-every", "100", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "| train_1_epoch_s |" in text and "| part | ms per env step | share |" in text
+    import json
+
+    res = json.loads(out.read_text())
+    assert res["devices"]["torch"] == "cpu" or res["devices"]["torch"] == "cuda"
+    assert res["classifier_stage"]["forward_ms_per_frame_b64"] > 0
+    assert res["run"]["steps"] == 200

@@ -128,7 +128,7 @@ def enable_jax_compile_cache() -> None:
         return
     import jax
 
-    if jax.config.jax_compilation_cache_dir:  # set by the user or already here
+    if getattr(jax.config, "jax_compilation_cache_dir", None):  # the user's, or set already
         return
     folder = where or os.path.join(os.path.expanduser("~"), ".cache", "visreward", "jax")
     jax.config.update("jax_compilation_cache_dir", folder)
