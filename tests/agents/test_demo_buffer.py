@@ -513,6 +513,7 @@ def test_demonstration_runs_read_the_packaged_demonstration_entries():
     assert on_sb3 == plain and "bc_weight" not in plain
     assert on_sbx["bc_weight"] > 0 and on_sbx["policy_kwargs"]["layer_norm"] is True
     assert on_sbx["bc_pretrain_steps"] == 2000 and on_sbx["learning_starts"] == 0
-    entry = ("bc_weight", "bc_pretrain_steps", "learning_starts", "policy_kwargs")
+    assert on_sbx["batch_size"] == 256 and on_sbx["policy_kwargs"]["net_arch"] == [256, 256]
+    entry = ("bc_weight", "bc_pretrain_steps", "learning_starts", "policy_kwargs", "batch_size")
     assert {k: v for k, v in on_sbx.items() if k not in entry} == {
         k: v for k, v in plain.items() if k not in entry}

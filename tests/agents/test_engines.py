@@ -103,7 +103,9 @@ def _train_in_a_process(out, cache):
            "sac", "--engine", "sbx", "--reward", "dense", "--steps", "150", "--eval-every", "150",
            "--eval-episodes", "1", "--seed", "0", "--out", str(out), "--quiet",
            "learning_starts=100", "policy_kwargs={net_arch: [16, 16]}"]
-    r = subprocess.run(cmd, env={**os.environ, "VISREWARD_JAX_CACHE": str(cache)},
+    env = {**os.environ, "VISREWARD_JAX_CACHE": str(cache),
+           "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0"}  # every program, not the slow
+    r = subprocess.run(cmd, env=env,
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     with (out / "curve.csv").open() as f:
@@ -115,10 +117,13 @@ def test_the_jax_compile_cache_is_filled_once_and_changes_nothing(tmp_path):
     both give the same curve; ``off`` leaves JAX without one."""
     cache = tmp_path / "jax-cache"
     first = _train_in_a_process(tmp_path / "run0", cache)
-    entries = sorted(p.name for p in cache.iterdir())
-    assert entries, "no compiled program was cached"
+    def updates():  # the cached SAC updates (SBX's jitted ``_train``)
+        return sorted(p.name for p in cache.iterdir() if p.name.startswith("jit__train"))
+
+    entries = updates()
+    assert entries, "the update was not cached"
     assert _train_in_a_process(tmp_path / "run1", cache) == first
-    assert sorted(p.name for p in cache.iterdir()) == entries  # loaded, not compiled again
+    assert updates() == entries  # loaded, not compiled again
     probe = ("from visreward.agents.engines import get_engine; get_engine('sbx')"
              ".algo_class('sac'); import jax; print(jax.config.jax_compilation_cache_dir)")
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,

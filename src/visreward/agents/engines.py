@@ -132,7 +132,8 @@ def enable_jax_compile_cache() -> None:
         return
     folder = where or os.path.join(os.path.expanduser("~"), ".cache", "visreward", "jax")
     jax.config.update("jax_compilation_cache_dir", folder)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+    if "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS" not in os.environ:  # else the user's
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
 
 
 def pin_worker_threads(threads: int) -> None:
