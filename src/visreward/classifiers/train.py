@@ -345,15 +345,16 @@ def train_classifier(train: DemoDataset, arch: str | ArchConfig = "tcnn", *,
         raise ConfigError(f"bad training option: {exc}") from None
     arch_name, arch_cfg = resolve_arch(arch)
     tr, va, ignored = _training_frames(train, cfg, arch_name, arch_cfg)
+    device = torch_device()
     pw: torch.Tensor | None = None
     if cfg.pos_weight is not None:
         w = class_balance_weight(tr.success) if cfg.pos_weight == "balanced" else cfg.pos_weight
-        pw = torch.tensor(float(w), device=torch_device())
+        pw = torch.tensor(float(w), device=device)
     history = TrainHistory()
     start = time.perf_counter()
     with _seeded(cfg.seed, cfg.num_threads):
         model = build_model(arch_cfg)  # contiguous: faster than channels_last to train here
-        _fit(model.to(torch_device()), tr, va, cfg, pw, f"{train.task_name}/{arch_name}",
+        _fit(model.to(device), tr, va, cfg, pw, f"{train.task_name}/{arch_name}",
              history)
         model.to("cpu")  # saved and scored from the CPU
     history.seconds = time.perf_counter() - start
