@@ -8,8 +8,8 @@ for making imperfect demonstrations; with ``noise=0`` an expert is deterministic
 
 - :class:`PendulumExpert`: energy-pumping swing-up, then a discrete LQR on the upright.
 - :class:`ReacherExpert`: analytic 2-link inverse kinematics, computed-torque PD.
-- :class:`PusherExpert`: resolved-rate control of the U-shaped wrist ("tips_arm") that cages
-  the cylinder and pushes it along the object-to-goal line.
+- :class:`PusherExpert`: pushes the cylinder with the inner corner of the flat U-shaped wrist
+  ("tips_arm"), placed by a bounded least-squares IK, along the object-to-goal line.
 - :class:`FetchReachExpert`: clipped proportional control of the gripper on the goal.
 """
 
@@ -20,6 +20,7 @@ from typing import Any
 import gymnasium as gym
 import mujoco
 import numpy as np
+from scipy.optimize import least_squares
 
 
 class _ExpertBase:
@@ -47,11 +48,9 @@ def _wrap(angle: float) -> float:
     return float((angle + np.pi) % (2.0 * np.pi) - np.pi)
 
 
-def _segment_distance(point: np.ndarray, start: np.ndarray, end: np.ndarray) -> float:
-    """Distance from ``point`` to the segment ``start``-``end``."""
-    seg = end - start
-    t = float(np.clip((point - start) @ seg / max(float(seg @ seg), 1e-12), 0.0, 1.0))
-    return float(np.linalg.norm(point - start - t * seg))
+def _unit(v: np.ndarray) -> np.ndarray:
+    """``v`` scaled to unit length."""
+    return np.asarray(v / max(float(np.linalg.norm(v)), 1e-9))
 
 
 def _full_mass(model: Any, data: Any) -> np.ndarray:
@@ -168,143 +167,238 @@ class FetchReachExpert(_ExpertBase):
 
 
 class PusherExpert(_ExpertBase):
-    """Pusher-v5: push the cylinder with the wrist's cross bar, steering it onto the goal.
+    """Pusher-v5: push the cylinder with the inner corner of the flat U-shaped wrist.
 
-    Contacts are frictionless, so a bar pushes the cylinder along the bar's normal wherever
-    along the bar they touch. Each step an inverse-kinematics solve (damped least squares on
-    a private ``MjData``, warm-started) places a point ``s`` along the bar (``s`` is a free
-    variable, which extends the reach) at the Cartesian reference, keeps the bar horizontal
-    and perpendicular to the object-to-goal direction ``u``, and keeps the prongs off the
-    table; a computed-torque joint PD with velocity feed-forward tracks that solution.
+    The wrist ("tips_arm") is a U: a cross bar and two prongs, capsules of radius 0.02 m, held
+    flat (both in the horizontal plane). The cylinder (radius 0.05) sits in the inner corner of
+    the bar and one prong, and the wrist pushes it along the corner's bisector, which is kept
+    on the object-to-goal direction ``p``. The object is nearly massless, so MuJoCo makes its
+    contacts very soft (~0.41 N per metre of penetration per contact point); the corner gives
+    six contact points (three per capsule) against the bar's three, so the object moves at
+    ~0.093 m/s against ~0.068 for a push with the bar alone, and the 90-degree V holds it
+    laterally: contacts are frictionless, so a flat bar lets it slide off sideways.
 
-    Phases: go behind the object (above it when the straight path would hit it; the choice is
-    latched until the bar is behind the object, so it cannot chatter), then push
-    with the bar held at a fixed penetration ``PEN`` into the object, reduced near the goal
-    in proportion to the signed distance left so the object stops on it. The object body is
-    nearly massless, so MuJoCo makes its contacts extremely soft: the push force grows with
-    penetration (about 0.034 N at 25 mm, where the capsule-cylinder contact has three
-    points) and the object moves at only ~0.065 m/s. ``PEN`` sits at that force optimum;
-    pushes longer than ~0.2 m do not finish within 100 steps.
+    Reset: a bounded least-squares IK (``scipy.optimize.least_squares``, analytic Jacobian,
+    joint limits as bounds, on a private ``MjData``) places the corner's contact point just
+    behind the object, from the current pose and a fixed set of random starts, for each of
+    the two corners (prong on either side of the push line). Each candidate is followed along
+    the straight push to the goal; the one with the smallest worst IK cost (position, bisector
+    off ``p``, wrist tilt) plus a weight on its bang-bang travel time (the shoulder lift is
+    the slow joint) is kept. Joint limits and objects near the base are handled there: the
+    solver stays inside the bounds and the cost steers away from solutions that would pin the
+    wrist at a limit later in the push. Orientation is a soft cost (bisector, flatness), so
+    where the exact pose is out of reach the IK trades a few degrees of it for position.
+
+    Travel: a joint-space reference, the sum of two cosine profiles (start to a hover pose
+    0.085 m above the push pose, hover to push pose), started together when the sampled wrist
+    path stays clear of the object, otherwise staggered; it is handed to the IK once the
+    descent profile ends, usually before the hover term has finished, which cuts the corner
+    (the push starts at step 11-17 on most seeds). Push: each step the IK (warm-started)
+    places the corner point at ``obj + delta * p`` (``delta`` = ``DELTA``, 3.5 cm of
+    penetration along ``p``) reached at ``V_REF``, with ``p`` re-aimed at the goal each step
+    until 3 cm from it; near the goal ``delta = min(DELTA, GAIN * remaining + DF)``, so the
+    corner stops where the object, pressed with zero force, sits on the goal, and the object
+    settles there without coasting past. A computed-torque joint PD with velocity
+    feed-forward tracks the IK solution.
+
+    Measured 2026-12-22 (``benchmarks/pusher_expert.py --episodes 100``, docs/results/tasks.md
+    "Pusher's scripted expert"): success in 95% of training seeds 0..99 and 92% of test seeds
+    1_000_000..1_000_099 (the bar-pushing expert it replaces: 55% / 40%); first contact at
+    step 11-23 (median 15, against 21-22); no episode without contact or stalled. The losses
+    are the longest pushes (D0 ~0.35 m: seed 0 ends 3 cm short) and objects that come to rest
+    just over 1 cm from the goal (10-16 mm).
     """
 
-    CONTACT = 0.07  # object radius + bar radius
-    Z_HIGH = -0.17  # bar height when travelling above the object
-    Z_PUSH = -0.275  # bar height when pushing (object spans -0.325..-0.225)
-    GAP = 0.03  # clearance behind the object before the push starts
-    CLEAR = 0.095  # bar paths closer than this to the object travel above it
-    PEN = 0.029  # target bar penetration into the (very soft) object contact
-    PEN_OFFSET = 0.006  # the contact margin pushes even at zero penetration
-    PEN_GAIN = 3.0  # penetration per metre left to the goal, near the goal
-    FREEZE = 0.015  # stop re-aiming the push this close to the goal
-    SPEED = 2.0  # Cartesian reference speed limit [m/s]
-    S_MAX = 0.09  # contact offset along the bar (prongs sit at +-0.1)
+    A0 = 0.07  # object radius + capsule radius: contact distance from a capsule's axis
+    Z_PUSH = -0.275  # wrist plane when pushing (object spans -0.325..-0.225)
+    Z_HOVER = -0.19  # wrist plane above the object
+    GAP = 0.015  # corner clearance behind the object before the push
+    DELTA = 0.035  # corner lead along p while pushing (~25 mm into each wall)
+    GAIN = 1.5  # lead per metre left to the goal, near the goal
+    DF = -0.004  # lead at the goal (the contact margin pushes at zero penetration)
+    FREEZE = 0.03  # stop re-aiming the push this close to the goal
+    V_REF = 0.25  # Cartesian reference speed limit in the push [m/s]
     WN = 16.0  # joint PD natural frequency [rad/s]
     DT = 0.05
+    TAU = 1.5  # torque assumed available for travel-time estimates [N m]
+    T_MIN = 0.1  # added to each travel profile's duration [s]
+    W_TIME = 0.02  # IK-candidate cost per second of travel
+    CLEAR = 0.005  # clearance between the wrist and the object on the travel path
+    W_YAW, W_FLAT, W_Z, W_REG = 0.3, 0.1, 0.5, 0.003  # IK residual weights
+    C_YAW = 0.03  # candidate cost per unit |bisector - p|
 
     def reset(self, env: gym.Env, rng: np.random.Generator) -> None:
-        """Plan from the object and goal positions after ``env.reset``."""
+        """Choose the corner and the IK branch, and plan the travel, after ``env.reset``."""
         super().reset(env, rng)
         u: Any = env.unwrapped
-        self._model = u.model
-        self._ik_data = mujoco.MjData(u.model)
-        self._tip = u.model.body("tips_arm").id
-        self._low = u.model.jnt_range[:7, 0].copy()
-        self._high = u.model.jnt_range[:7, 1].copy()
-        self._q_ref = u.data.qpos[:7].copy()
-        self._s = 0.0
-        self._ref = u.data.xpos[self._tip].copy()
-        self._phase = "approach"
-        self._dir = self._direction(u)
-        self._over = True  # travel above the object until behind it
-
-    def _y_axis(self, data: Any) -> np.ndarray:
-        return data.xmat[self._tip].reshape(3, 3)[:, 1]
+        m = u.model
+        self._model, self._ik_data = m, mujoco.MjData(m)
+        self._tip = m.body("tips_arm").id
+        self._low, self._high = m.jnt_range[:7, 0].copy(), m.jnt_range[:7, 1].copy()
+        self._jp, self._jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        obj = u.data.body("object").xpos[:2].copy()
+        goal = u.data.body("goal").xpos[:2].copy()
+        p = _unit(goal - obj)
+        q_now = u.data.qpos[:7].copy()
+        self._mdiag = np.diag(_full_mass(m, u.data)[:7, :7]).copy()
+        starts = [q_now, *np.random.default_rng(7).uniform(self._low, self._high, (7, 7))]
+        pre = self._point(obj, p, -self.GAP, self.Z_PUSH)
+        best: tuple[float, float, np.ndarray] | None = None
+        for k in (1.0, -1.0):
+            for q0 in starts:
+                q = self._solve(q0, k, pre, p, qn=q0, nfev=60)
+                travel = self.W_TIME * self._bang_bang(q_now, q)
+                worst = self._cost(q, k, pre, p)
+                if best is not None and worst + travel > best[0]:
+                    continue
+                qq = q
+                for t in np.linspace(0.1, 1.0, 6):
+                    target = self._point(obj + t * (goal - obj), p, self.DELTA, self.Z_PUSH)
+                    qq = self._solve(qq, k, target, p, nfev=30)
+                    worst = max(worst, self._cost(qq, k, target, p))
+                if best is None or worst + travel < best[0]:
+                    best = (worst + travel, k, q)
+        assert best is not None
+        _, self._k, q_pre = best
+        self._p = p
+        hover = self._point(obj, p, -self.GAP, self.Z_HOVER)
+        self._q0, self._q_pre = q_now, q_pre
+        self._q_hov = self._solve(q_pre, self._k, hover, p, nfev=60)
+        self._t1 = self._duration(q_now, self._q_hov)
+        self._t2 = self._duration(self._q_hov, q_pre)
+        self._t, self._t_off = 0.0, self._t1
+        for frac in np.linspace(0.0, 0.9, 10):
+            if self._path_clear(obj, frac * self._t1):
+                self._t_off = frac * self._t1
+                break
+        self._phase = "travel"
+        self._q_ref = q_now.copy()
+        self._ref = pre
 
     @staticmethod
-    def _direction(u: Any) -> np.ndarray:
-        delta = u.data.body("goal").xpos[:2] - u.data.body("object").xpos[:2]
-        return np.array([*(delta / max(float(np.linalg.norm(delta)), 1e-9)), 0.0])
+    def _point(obj: np.ndarray, p: np.ndarray, along: float, z: float) -> np.ndarray:
+        return np.array([obj[0] + along * p[0], obj[1] + along * p[1], z])
 
-    def _ik(self, target: np.ndarray, direction: np.ndarray, iters: int = 12) -> None:
-        """Refine ``self._q_ref`` / ``self._s`` so bar point ``s`` sits at ``target``."""
-        model, data = self._model, self._ik_data
-        z = np.array([0.0, 0.0, 1.0])
-        jac_p, jac_r = np.zeros((3, model.nv)), np.zeros((3, model.nv))
-        q, s = self._q_ref.copy(), self._s
-        for _ in range(iters):
-            data.qpos[:7] = q
-            mujoco.mj_kinematics(model, data)
-            mujoco.mj_comPos(model, data)
-            mujoco.mj_jacBody(model, data, jac_p, jac_r, self._tip)
-            rot = data.xmat[self._tip].reshape(3, 3)
-            x_ax, y_ax = rot[:, 0], rot[:, 1]
-            jr = jac_r[:, :7]
-            skew = np.array(
-                [[0, -y_ax[2], y_ax[1]], [y_ax[2], 0, -y_ax[0]], [-y_ax[1], y_ax[0], 0]]
-            )
-            rows = [np.hstack([jac_p[:, :7] - s * skew @ jr, y_ax[:, None]])]
-            res = [target - (data.xpos[self._tip] + s * y_ax)]
-            rows.append(np.hstack([np.cross(y_ax, direction) @ jr, 0.0])[None])
-            res.append(np.array([-(y_ax @ direction)]))
-            rows.append(0.5 * np.hstack([np.cross(y_ax, z) @ jr, 0.0])[None])
-            res.append(np.array([-0.5 * (y_ax @ z)]))
-            if x_ax[2] < -0.25:  # prongs pointing down at the table
-                rows.append(np.hstack([np.cross(x_ax, z) @ jr, 0.0])[None])
-                res.append(np.array([-0.25 - x_ax[2]]))
-            jac, err = np.vstack(rows), np.concatenate(res)
-            step = jac.T @ np.linalg.solve(jac @ jac.T + 1e-3 * np.eye(len(err)), err)
-            q = np.clip(q + step[:7], self._low, self._high)
-            s = float(np.clip(s + step[7] - 0.05 * s, -self.S_MAX, self.S_MAX))
-        self._q_ref, self._s = q, s
+    def _bang_bang(self, qa: np.ndarray, qb: np.ndarray) -> float:
+        """Slowest joint's bang-bang time at torque ``TAU`` (diagonal inertia)."""
+        return float(np.sqrt(np.max(4.0 * np.abs(qb - qa) * self._mdiag / self.TAU)))
+
+    def _duration(self, qa: np.ndarray, qb: np.ndarray) -> float:
+        return self._bang_bang(qa, qb) + self.T_MIN
+
+    @staticmethod
+    def _profile(x: float) -> float:
+        x = min(max(x, 0.0), 1.0)
+        return float(0.5 - 0.5 * np.cos(np.pi * x))
+
+    def _travel_q(self, t: float, t_off: float) -> np.ndarray:
+        return (
+            self._q0
+            + self._profile(t / self._t1) * (self._q_hov - self._q0)
+            + self._profile((t - t_off) / self._t2) * (self._q_pre - self._q_hov)
+        )
+
+    def _path_clear(self, obj: np.ndarray, t_off: float) -> bool:
+        """Whether the wrist's capsules stay clear of the object while travelling."""
+        ends = (((0, -0.1), (0, 0.1)), ((0, -0.1), (0.1, -0.1)), ((0, 0.1), (0.1, 0.1)))
+        for s in np.linspace(0.0, 1.0, 31):
+            data = self._ik_data
+            data.qpos[:7] = self._travel_q(s * (t_off + self._t2), t_off)
+            mujoco.mj_kinematics(self._model, data)
+            pos, rot = data.xpos[self._tip], data.xmat[self._tip].reshape(3, 3)
+            for a, b in ends:
+                for f in np.linspace(0.0, 1.0, 6):
+                    local = np.array([a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), 0.0])
+                    point = pos + rot @ local
+                    near = np.linalg.norm(point[:2] - obj) < self.A0 + self.CLEAR
+                    if point[2] < -0.195 and near:  # object top -0.225, capsule radius 0.02
+                        return False
+        return True
+
+    def _corner(self, q: np.ndarray, k: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Corner contact point (world), wrist rotation and the point's offset; fills the
+        Jacobians. ``k`` = +1: the prong at wrist y = -0.1, -1: at +0.1."""
+        m, data = self._model, self._ik_data
+        data.qpos[:7] = q
+        mujoco.mj_kinematics(m, data)
+        mujoco.mj_comPos(m, data)
+        mujoco.mj_jacBody(m, data, self._jp, self._jr, self._tip)
+        rot = data.xmat[self._tip].reshape(3, 3).copy()
+        offset = rot @ np.array([self.A0, k * (self.A0 - 0.1), 0.0])
+        return data.xpos[self._tip] + offset, rot, offset
+
+    @staticmethod
+    def _bisector(rot: np.ndarray, k: float) -> np.ndarray:
+        return (rot[:, 0] + k * rot[:, 1]) / np.sqrt(2.0)
+
+    def _cost(self, q: np.ndarray, k: float, target: np.ndarray, p: np.ndarray) -> float:
+        point, rot, _ = self._corner(q, k)
+        err = point - target
+        return float(
+            np.linalg.norm(err[:2]) + 0.5 * abs(err[2])
+            + self.C_YAW * np.linalg.norm(self._bisector(rot, k)[:2] - p)
+            + 0.05 * max(abs(rot[2, 0]), abs(rot[2, 1]))
+        )
+
+    def _solve(
+        self, q0: np.ndarray, k: float, target: np.ndarray, p: np.ndarray,
+        qn: np.ndarray | None = None, nfev: int = 20,
+    ) -> np.ndarray:
+        """Joint angles that put the corner point at ``target`` with the bisector on ``p`` and
+        the wrist flat (soft), within the joint limits."""
+        q_nom = q0 if qn is None else qn
+        wv = np.array([1.0, 1.0, self.W_Z])
+
+        def fun(q: np.ndarray) -> np.ndarray:
+            point, rot, _ = self._corner(q, k)
+            return np.concatenate([
+                wv * (point - target), self.W_YAW * (self._bisector(rot, k)[:2] - p[:2]),
+                self.W_FLAT * rot[2, :2], self.W_REG * (q - q_nom),
+            ])
+
+        def jac(q: np.ndarray) -> np.ndarray:
+            _, rot, offset = self._corner(q, k)
+            jp, jr = self._jp[:, :7], self._jr[:, :7]
+            jx, jy = np.cross(jr.T, rot[:, 0]).T, np.cross(jr.T, rot[:, 1]).T
+            return np.vstack([
+                wv[:, None] * (jp + np.cross(jr.T, offset).T),
+                self.W_YAW * ((jx + k * jy) / np.sqrt(2.0))[:2],
+                self.W_FLAT * jx[2][None], self.W_FLAT * jy[2][None],
+                self.W_REG * np.eye(7),
+            ])
+
+        start = np.clip(q0, self._low + 1e-7, self._high - 1e-7)
+        sol = least_squares(fun, start, jac=jac, bounds=(self._low, self._high), method="trf",
+                            max_nfev=nfev, xtol=1e-10, ftol=1e-10)
+        return np.asarray(sol.x)
 
     def act(self, env: gym.Env, obs: Any) -> np.ndarray:
         """Joint torques for the current phase."""
         u: Any = env.unwrapped
         data = u.data
-        obj, goal = data.body("object").xpos.copy(), data.body("goal").xpos.copy()
-        delta = goal[:2] - obj[:2]
-        dist = float(np.linalg.norm(delta))
-        tip = data.xpos[self._tip]
-        point = tip + self._s * self._y_axis(data)  # the bar point steered by the IK
-        if self._phase == "push" and dist > self.FREEZE:
-            self._dir = self._direction(u)
-        d3 = self._dir
-        rel = point[:2] - obj[:2]
-        along = float(rel @ d3[:2])
-        across = float(rel @ np.array([-d3[1], d3[0]]))
-        lost = along > -0.025 or abs(across) > 0.045
-        if self._phase == "push" and dist > 2 * self.FREEZE and lost:
-            self._phase = "approach"  # passed through or slipped off: go round again
-            self._dir = self._direction(u)
-            d3 = self._dir
-            self._over = True
-        if self._phase == "approach":
-            behind = obj - (self.CONTACT + self.GAP) * d3
-            if self._over and (
-                np.linalg.norm(point[:2] - behind[:2]) < 0.02
-                or _segment_distance(obj[:2], point[:2], behind[:2]) > self.CLEAR
-            ):
-                self._over = False  # latched: descend once behind (or on a clear path)
-            desired = np.array([behind[0], behind[1], self.Z_HIGH if self._over else self.Z_PUSH])
-            if np.linalg.norm(point[:2] - behind[:2]) < 0.02 and abs(tip[2] - self.Z_PUSH) < 0.015:
+        obj = data.body("object").xpos[:2].copy()
+        goal = data.body("goal").xpos[:2].copy()
+        q_prev = self._q_ref.copy()
+        if self._phase == "travel":
+            self._t += self.DT
+            self._q_ref = self._travel_q(self._t, self._t_off)
+            if self._t >= self._t_off + self._t2 - 1e-9:
                 self._phase = "push"
-        if self._phase == "push":
-            # signed distance: after an overshoot the bar backs off instead of pushing on
-            pen = min(self.PEN, self.PEN_GAIN * float(delta @ d3[:2]) - self.PEN_OFFSET)
-            desired = obj - (self.CONTACT - pen) * d3
-            desired[2] = self.Z_PUSH
-        move = desired - self._ref
-        limit = self.SPEED * self.DT
-        if np.linalg.norm(move) > limit:
-            move *= limit / np.linalg.norm(move)
-        self._ref = self._ref + move
-        q_prev = self._q_ref
-        self._ik(self._ref, d3)
+        else:
+            if float(np.linalg.norm(goal - obj)) > self.FREEZE:
+                self._p = _unit(goal - obj)
+            p = self._p
+            lead = min(self.DELTA, self.GAIN * float((goal - obj) @ p) + self.DF)
+            move = self._point(obj, p, lead, self.Z_PUSH) - self._ref
+            limit = self.V_REF * self.DT
+            if np.linalg.norm(move) > limit:
+                move *= limit / np.linalg.norm(move)
+            self._ref = self._ref + move
+            self._q_ref = self._solve(self._q_ref, self._k, self._ref, p, nfev=15)
         qd_ref = (self._q_ref - q_prev) / self.DT
-        model = u.model
         q, qd = data.qpos[:7], data.qvel[:7]
         acc = self.WN**2 * (self._q_ref - q) + 2.0 * self.WN * (qd_ref - qd)
-        tau = _full_mass(model, data)[:7, :7] @ acc + data.qfrc_bias[:7] - data.qfrc_passive[:7]
+        tau = _full_mass(u.model, data)[:7, :7] @ acc + data.qfrc_bias[:7] - data.qfrc_passive[:7]
         return self._finish(env, tau)
 
 
