@@ -76,7 +76,7 @@ def _cmd_demos_collect(args: argparse.Namespace) -> int:
     out = _writable_target(args.out)
     ds = collect(
         task, args.episodes, args.seed, random_episodes=args.random, noisy_episodes=args.noisy,
-        wander_episodes=args.wander, slow_episodes=args.slow,
+        wander_episodes=args.wander, slow_episodes=args.slow, workers=args.workers,
     )
     save_dataset(ds, out)
     experts = [e for e in ds.episodes if e.kind == "expert"]
@@ -394,6 +394,8 @@ def _add_tasks_and_demos(sub: Any) -> None:
     c.add_argument("--slow", type=_nonneg_int, default=0,
                    help="extra slow-expert episodes (the expert's actions scaled by 0.1-0.3)")
     c.add_argument("--threshold", type=float, default=None, help="override the success threshold")
+    c.add_argument("--workers", type=_positive_int, default=1,
+                   help="processes that record the episodes (the same episodes, sooner)")
     c.add_argument("--out", required=True, help="output .h5 file")
     c.set_defaults(func=_cmd_demos_collect)
     sh = dsub.add_parser("show", help="write a PNG contact sheet of a dataset")

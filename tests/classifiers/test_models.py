@@ -90,15 +90,25 @@ def test_coordinate_channels() -> None:
     and the same under onnxruntime."""
     from dataclasses import replace
 
+    import torch.nn.functional as F
+
     from visreward.classifiers.engines import OnnxEngine
+    from visreward.classifiers.models import CoordConv2d
 
     cfg = replace(TINY_TCNN, coords=True)
     model = build_model(cfg).eval()
     frames = torch.randint(0, 256, (2, 160, 160, 3), dtype=torch.uint8)
     x = model.normalize(frames)
-    assert x.shape == (2, 5, 160, 160)
-    assert x[0, 3, 0, 0] == -1 and x[0, 3, 0, -1] == 1  # x grows along the width
-    assert x[0, 4, 0, 0] == -1 and x[0, 4, -1, 0] == 1  # y grows down the height
+    assert x.shape == (2, 3, 160, 160)
+    (conv,) = [m for m in model.modules() if isinstance(m, CoordConv2d)]
+    grid = conv.grid
+    assert grid[0, 0, 0, 0] == -1 and grid[0, 0, 0, -1] == 1  # x grows along the width
+    assert grid[0, 1, 0, 0] == -1 and grid[0, 1, -1, 0] == 1  # y grows down the height
+    # the first convolution is the convolution of the frame with the grid appended
+    with torch.inference_mode():
+        cat = torch.cat([x, grid.expand(2, -1, -1, -1)], dim=1)
+        ref = F.conv2d(cat, conv.weight, conv.bias, conv.stride, conv.padding)
+        torch.testing.assert_close(conv(x), ref, rtol=1e-5, atol=1e-5)
     assert ArchConfig.from_dict(cfg.to_dict()) == cfg
     with torch.inference_mode():
         ref = torch.sigmoid(model(frames)[0]).numpy()

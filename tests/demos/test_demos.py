@@ -40,6 +40,25 @@ def test_same_seed_same_arrays(pendulum_ds):
     assert pendulum_ds.fingerprint() == again.fingerprint()
 
 
+def _same_episodes(a, b):
+    assert [(e.kind, e.seed) for e in a.episodes] == [(e.kind, e.seed) for e in b.episodes]
+    for x, y in zip(a.episodes, b.episodes, strict=True):
+        for name in ("frames", "success", "states", "actions", "measures", "reset_state"):
+            np.testing.assert_array_equal(getattr(x, name), getattr(y, name))
+
+
+def test_workers_record_the_same_episodes_in_the_same_order(pendulum_ds):
+    two = collect(get_task("pendulum"), 2, seed=5, random_episodes=1, progress=False,
+                  workers=2)
+    _same_episodes(pendulum_ds, two)
+    # a task made in code, not registered under its name, is recorded in this process
+    import dataclasses
+
+    mine = dataclasses.replace(get_task("pendulum"), name="my-pendulum")
+    _same_episodes(pendulum_ds, collect(mine, 2, seed=5, random_episodes=1, progress=False,
+                                        workers=2))
+
+
 def test_frames_show_the_state_after_the_step():
     task = get_task("reacher")
     env = task.make_env()
@@ -113,6 +132,8 @@ def test_bad_counts():
         collect(get_task("pendulum"), 1, random_episodes=-1)
     with pytest.raises(ConfigError, match="wander_episodes must be an integer >= 0, got -2"):
         collect(get_task("pendulum"), 1, wander_episodes=-2)
+    with pytest.raises(ConfigError, match="workers must be an integer >= 1, got 0"):
+        collect(get_task("pendulum"), 1, workers=0)
 
 
 def test_cli_collect_and_show(tmp_path, capsys):

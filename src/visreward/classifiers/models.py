@@ -120,6 +120,9 @@ ARCHITECTURES.register(
     "tcnn", ArchConfig(kind="tcnn", widths=(8, 16, 32, 64), pathway_widths=(64, 64),
                        head_width=64, stem_stride=2, coords=True))
 ARCHITECTURES.register(
+    "tcnn-s4", ArchConfig(kind="tcnn", widths=(8, 16, 32, 64), pathway_widths=(64, 64),
+                          head_width=64, stem_stride=4, coords=True))
+ARCHITECTURES.register(
     "tcnn-paper", ArchConfig(kind="tcnn", widths=(64, 128, 256, 256), pathway_widths=(128, 64),
                              head_width=64))
 ARCHITECTURES.register(
@@ -133,13 +136,40 @@ def resolve_arch(arch: str | ArchConfig) -> tuple[str, ArchConfig]:
     return arch, ARCHITECTURES.get(arch)
 
 
-def conv_block(c_in: int, c_out: int) -> nn.Sequential:
-    """3x3 zero-padded conv, ReLU, BatchNorm, 2x2 max-pool.
+class CoordConv2d(nn.Conv2d):
+    """A convolution of the frame with two coordinate channels appended (x, y in [-1, 1];
+    CoordConv, Liu et al. 2018): its weight has ``c_in + 2`` input channels, as the
+    convolution of ``cat([frame, grid])`` has, but the grid's part, the same for every
+    frame, is convolved once per call on the (1, 2, S, S) grid and added (a convolution is a
+    sum over its input channels; zero padding pads both parts alike). So the coordinates
+    are never copied per frame: that copy and the concatenation took about 40% of the
+    stride-4 T-CNN's forward. The same function as before; its rounding differs (~1e-7).
+
+    (N, c_in, S, S) -> (N, c_out, S', S'), S the ``image_size`` of the grid.
+    """
+
+    def __init__(self, c_in: int, c_out: int, kernel_size: int, image_size: int,
+                 **kwargs: Any) -> None:
+        super().__init__(c_in + 2, c_out, kernel_size, **kwargs)
+        ax = torch.linspace(-1.0, 1.0, image_size)
+        yy, xx = torch.meshgrid(ax, ax, indexing="ij")
+        self.grid: torch.Tensor
+        self.register_buffer("grid", torch.stack([xx, yy])[None], persistent=False)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        w = self.weight
+        frame = self._conv_forward(x, w[:, :-2], self.bias)
+        return frame + self._conv_forward(self.grid, w[:, -2:], None)
+
+
+def conv_block(c_in: int, c_out: int, conv: nn.Conv2d | None = None) -> nn.Sequential:
+    """3x3 zero-padded conv (``conv`` if given: the first block's :class:`CoordConv2d`),
+    ReLU, BatchNorm, 2x2 max-pool.
 
     (N, c_in, H, W) -> (N, c_out, H // 2, W // 2).
     """
     return nn.Sequential(
-        nn.Conv2d(c_in, c_out, 3, padding=1),
+        conv or nn.Conv2d(c_in, c_out, 3, padding=1),
         nn.ReLU(inplace=True),
         nn.BatchNorm2d(c_out),
         nn.MaxPool2d(2),
@@ -159,14 +189,21 @@ def _head_conv(c_in: int, c_out: int) -> nn.Sequential:
 def _trunk(cfg: ArchConfig) -> tuple[nn.Sequential, int]:
     """Stem (if any) and the (shared) conv blocks; returns the module and its output channels."""
     layers: list[nn.Module] = []
-    c, widths = 3 + 2 * cfg.coords, cfg.widths
+    c, widths = 3, cfg.widths
+
+    def first(c_out: int, k: int, **kw: Any) -> nn.Conv2d:
+        if cfg.coords:
+            return CoordConv2d(c, c_out, k, cfg.image_size, **kw)
+        return nn.Conv2d(c, c_out, k, **kw)
+
     if cfg.stem_stride > 1:
         s = cfg.stem_stride
-        layers += [nn.Conv2d(c, widths[0], s, stride=s), nn.ReLU(inplace=True),
+        layers += [first(widths[0], s, stride=s), nn.ReLU(inplace=True),
                    nn.BatchNorm2d(widths[0])]
         c, widths = widths[0], widths[1:]
-    for w in widths:
-        layers.append(conv_block(c, w))
+    for i, w in enumerate(widths):
+        layers.append(conv_block(c, w, first(w, 3, padding=1) if not layers and i == 0
+                                 else None))
         c = w
     return nn.Sequential(*layers), c
 
@@ -177,21 +214,12 @@ class _Classifier(nn.Module):
     def __init__(self, cfg: ArchConfig) -> None:
         super().__init__()
         self.cfg = cfg
-        grid = None
-        if cfg.coords:
-            ax = torch.linspace(-1.0, 1.0, cfg.image_size)
-            yy, xx = torch.meshgrid(ax, ax, indexing="ij")
-            grid = torch.stack([xx, yy])[None]
-        self.grid: torch.Tensor | None
-        self.register_buffer("grid", grid, persistent=False)
 
     def normalize(self, frames: torch.Tensor) -> torch.Tensor:
-        """(N, H, W, 3) uint8 -> (N, 3, H, W) float32 (channels_last strides, no copy), plus
-        the coordinate channels when the architecture has them."""
-        x = frames.permute(0, 3, 1, 2).float().mul(INPUT_NORMALIZATION["scale"])
-        if self.grid is None:
-            return x
-        return torch.cat([x, self.grid.expand(x.shape[0], -1, -1, -1)], dim=1)
+        """(N, H, W, 3) uint8 -> (N, 3, H, W) float32 in [0, 1] (channels_last strides: the
+        permute is a view, and the uint8 -> float conversion and the scaling are one pass).
+        The coordinate channels are the first convolution's (:class:`CoordConv2d`)."""
+        return torch.mul(frames.permute(0, 3, 1, 2), INPUT_NORMALIZATION["scale"])
 
 
 class CNNClassifier(_Classifier):

@@ -6,7 +6,9 @@ that the label describes (the authors' code rendered before the step: a one-step
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import multiprocessing as mp
+from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import gymnasium as gym
@@ -16,7 +18,7 @@ from tqdm import tqdm
 from visreward.demos.dataset import DemoDataset, Episode
 from visreward.errors import ConfigError
 from visreward.provenance import provenance
-from visreward.tasks import Task, episode_length, episode_success
+from visreward.tasks import Task, episode_length, episode_success, get_task
 from visreward.tasks.rendering import render_rgb
 
 TRAIN_SEED = 0
@@ -113,6 +115,58 @@ def record_episode(
     )
 
 
+_RECORDER: dict[str, Any] = {}
+"""In a recording worker: its task and rendering env (:func:`_start_recorder`)."""
+
+
+def _start_recorder(name: str, threshold: float, plugins: list[str],
+                    plugin_path: list[str]) -> None:
+    """A recording worker's start: the driver's plugins, then the task and its env."""
+    from visreward.plugins import load_plugins
+
+    load_plugins(plugins, source="demos worker", search_path=plugin_path)
+    task = get_task(name, threshold=threshold)
+    _RECORDER.update(task=task, env=task.make_env(render=True))
+
+
+def _record_in_worker(kind: str, seed: int) -> Episode:
+    return record_episode(_RECORDER["task"], _RECORDER["env"], seed, kind)
+
+
+def _by_name(task: Task) -> bool:
+    """Whether a worker process rebuilds ``task`` from its name and threshold (a task made
+    in code and not registered cannot be sent to one)."""
+    try:
+        return get_task(task.name, threshold=task.threshold).describe() == task.describe()
+    except Exception:  # not registered under its name
+        return False
+
+
+def _recorded(task: Task, plan: list[tuple[str, int]], workers: int) -> Iterator[Episode]:
+    """The episodes of ``plan`` in its order, recorded in this process or, with
+    ``workers > 1``, in that many spawned processes (each episode depends on its seed
+    alone, so the episodes are the same)."""
+    if workers <= 1 or len(plan) < 2 or not _by_name(task):
+        env = task.make_env(render=True)
+        try:
+            for kind, s in plan:
+                yield record_episode(task, env, s, kind)
+        finally:
+            env.close()
+        return
+    from visreward.plugins import for_workers
+
+    found = for_workers()
+    with ProcessPoolExecutor(
+        max_workers=min(workers, len(plan)), mp_context=mp.get_context("spawn"),
+        initializer=_start_recorder,
+        initargs=(task.name, task.threshold, found["plugins"], found["plugin_path"]),
+    ) as pool:
+        futures = [pool.submit(_record_in_worker, kind, s) for kind, s in plan]
+        for f in futures:
+            yield f.result()
+
+
 def collect(
     task: Task,
     episodes: int,
@@ -123,10 +177,13 @@ def collect(
     wander_episodes: int = 0,
     slow_episodes: int = 0,
     progress: bool = True,
+    workers: int = 1,
 ) -> DemoDataset:
     """Record ``episodes`` expert episodes (seeds ``seed``, ``seed + 1``, ...), then the
     optional extra episodes (noisy-expert, random, wander, slow-expert), each marked with
-    its kind."""
+    its kind. ``workers > 1`` records them in that many processes: the same episodes (each
+    depends on its seed alone), in the same order, about ``workers`` times sooner on as
+    many free cores."""
     for name, n, low in (
         ("episodes", episodes, 1),
         ("random_episodes", random_episodes, 0),
@@ -136,23 +193,22 @@ def collect(
     ):
         if not isinstance(n, int) or n < low:
             raise ConfigError(f"{name} must be an integer >= {low}, got {n!r}")
+    if not isinstance(workers, int) or workers < 1:
+        raise ConfigError(f"workers must be an integer >= 1, got {workers!r}")
     # one seed per episode, consecutive in this order of kinds (the order fixes the seeds)
     counts = (("expert", episodes), ("noisy-expert", noisy_episodes),
               ("random", random_episodes), ("wander", wander_episodes),
               ("slow-expert", slow_episodes))
     kinds = [kind for kind, n in counts for _ in range(n)]
     plan = [(kind, seed + i) for i, kind in enumerate(kinds)]
-    env = task.make_env(render=True)
-    recorded = []
-    try:
-        bar = tqdm(plan, desc=f"demos {task.name}", unit="ep", disable=not progress)
-        for kind, s in bar:
-            ep = record_episode(task, env, s, kind)
+    recorded: list[Episode] = []
+    with tqdm(total=len(plan), desc=f"demos {task.name}", unit="ep",
+              disable=not progress) as bar:
+        for ep in _recorded(task, plan, workers):
             recorded.append(ep)
             ok = sum(e.episode_success for e in recorded if e.kind == "expert")
             bar.set_postfix(expert_success=f"{ok}/{sum(e.kind == 'expert' for e in recorded)}")
-    finally:
-        env.close()
+            bar.update()
     return DemoDataset(
         episodes=tuple(recorded),
         task=task.describe(),

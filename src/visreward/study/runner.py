@@ -169,6 +169,14 @@ def _classifiers_to_train(cfg: StudyConfig, store: Store) -> list[tuple[str, str
     ]
 
 
+def _demo_workers(cfg: StudyConfig) -> int:
+    """Processes that record a study's demonstrations: its local workers, at most one per
+    usable core (a Ray study's driver records them on its own machine's cores)."""
+    from visreward.study.backends import usable_cores
+
+    return max(1, min(cfg.workers, usable_cores()))
+
+
 def stage_demos(cfg: StudyConfig, store: Store) -> None:
     from visreward.demos.collect import collect
     from visreward.demos.dataset import save_dataset
@@ -181,7 +189,8 @@ def stage_demos(cfg: StudyConfig, store: Store) -> None:
                 _log(f"demos {task}/{split}: up to date, skipped")
                 continue
             path.parent.mkdir(parents=True, exist_ok=True)
-            ds = collect(get_task(task), n, seed, progress=True, **extra)
+            ds = collect(get_task(task), n, seed, progress=True, workers=_demo_workers(cfg),
+                         **extra)
             save_dataset(ds, path)
             store.stamp(path, digest)
             _log(

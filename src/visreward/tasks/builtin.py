@@ -202,6 +202,8 @@ BUILTIN_TASKS: tuple[Task, ...] = (
         expert=_expert("pusher"),
         goal_markers=(GoalMarker("body", "goal"), GoalMarker("body", "object")),
         measure_name="D_P [m]",
+        # revision 2: the corner-push expert (its demonstrations differ from the bar pusher's)
+        revision=2,
     ),
     Task(
         name="fetch-reach",

@@ -27,6 +27,12 @@ import numpy as np
 from visreward.errors import ConfigError
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+# Mesa's software rasteriser (llvmpipe, what EGL and OSMesa run on a machine without a GPU)
+# splits every frame over one thread per core; a 160x160 frame is too small to gain from it
+# and two rendering processes then fight over the cores: recording 60 Fetch episodes took
+# 30.8 s on one thread against 32.0 s on two, and 19.5 s against 26.9 s in two processes
+# (the same frames). A GPU driver ignores it; a user's own setting is kept.
+os.environ.setdefault("LP_NUM_THREADS", "1")
 
 
 def make_render_cheap(model: Any) -> None:
