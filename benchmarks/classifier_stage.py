@@ -12,6 +12,14 @@ values are YAML), and is scored on the test set as the study scores it. The tabl
 each arm's seconds and scores, and each score's difference from the first arm's.
 ``--demos DIR`` keeps the demonstrations there and reuses them on the next call (then no
 recording is timed).
+
+``--base COMMIT`` first runs the whole stage (recording on one process, then each
+``--base-arm``, default ``tcnn``) with that commit's ``src/`` (``git archive``, imported
+ahead of the installed package, as ``versus_commit.py`` does) in a subprocess, then this
+checkout's, and prints the stage's seconds on each side and their ratio:
+
+    .venv/bin/python benchmarks/classifier_stage.py --base bba8988 --workers 2 \
+        --arm tcnn-s4:precise_bn_frames=2048
 """
 
 from __future__ import annotations
@@ -43,7 +51,9 @@ def record(preset: str, workers: list[int], folder: Path) -> dict[str, Any]:
     for w in workers:
         t0, prints = time.perf_counter(), []
         for split, n, seed, extra, _digest in _demo_plan(cfg, task):
-            ds = collect(get_task(task), n, seed, progress=False, workers=w, **extra)
+            if w > 1:  # a base commit's collect may have no workers
+                extra = {**extra, "workers": w}
+            ds = collect(get_task(task), n, seed, progress=False, **extra)
             save_dataset(ds, folder / f"{split}.h5")
             prints.append(ds.fingerprint())
         out["record_s"][w] = round(time.perf_counter() - t0, 1)
@@ -79,14 +89,52 @@ def train_arm(preset: str, arm: str, folder: Path) -> dict[str, Any]:
             **{k: metrics[k] for k in METRICS}}
 
 
+def stage_seconds(out: dict[str, Any]) -> float:
+    """The stage's seconds: its (last) recording and every arm's training and scoring."""
+    return float(list(out["record_s"].values())[-1] + sum(r["seconds"] for r in out["arms"]))
+
+
+def versus_base(args: argparse.Namespace) -> None:
+    """The base commit's stage in a subprocess, then this checkout's (see the docstring)."""
+    import os
+    import subprocess
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from versus_commit import export_src
+
+    with tempfile.TemporaryDirectory() as tmp:
+        src = export_src(args.base, Path(tmp))
+        sides = {}
+        for side, env_src, workers, arms in (
+                ("base", str(src), [1], args.base_arm or ["tcnn"]),
+                ("this", None, args.workers or [1], args.arm or ["tcnn"])):
+            env = {**os.environ, **({"PYTHONPATH": env_src} if env_src else {})}
+            cmd = [sys.executable, __file__, "--preset", args.preset,
+                   "--json", f"{tmp}/{side}.json", "--demos", f"{tmp}/{side}"]
+            cmd += [f"--workers={w}" for w in workers[-1:]] + [f"--arm={a}" for a in arms]
+            subprocess.run(cmd, check=True, env=env)
+            sides[side] = json.loads(Path(f"{tmp}/{side}.json").read_text())
+    base, this = stage_seconds(sides["base"]), stage_seconds(sides["this"])
+    print(f"stage at {args.base}: {base:.1f} s; here: {this:.1f} s; speed-up {base / this:.2f}x")
+    if args.json:
+        args.json.write_text(json.dumps({"base": args.base, "sides": sides,
+                                         "speed_up": base / this}, indent=2))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--base", default=None)
+    ap.add_argument("--base-arm", action="append", default=None)
     ap.add_argument("--preset", default="robot-fetch-close-v2")
     ap.add_argument("--workers", type=int, action="append", default=None)
     ap.add_argument("--arm", action="append", default=None)
     ap.add_argument("--demos", type=Path, default=None)
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args()
+    if args.base:
+        versus_base(args)
+        return
     arms = args.arm or ["tcnn"]
     with tempfile.TemporaryDirectory() as tmp:
         folder = args.demos or Path(tmp)

@@ -76,3 +76,30 @@ def test_device_profile_prints_the_classifier_stage_and_the_run(capsys, tmp_path
     assert res["devices"]["torch"] == "cpu" or res["devices"]["torch"] == "cuda"
     assert res["classifier_stage"]["forward_ms_per_frame_b64"] > 0
     assert res["run"]["steps"] == 200
+
+
+def test_classifier_stage_records_once_per_worker_count_and_scores_each_arm(capsys, tmp_path,
+                                                                           monkeypatch):
+    import json
+
+    import yaml
+
+    preset = tmp_path / "tiny.yaml"
+    preset.write_text(yaml.safe_dump({
+        "name": "tiny", "tasks": ["pendulum"], "algorithms": ["sac"], "rewards": ["dense"],
+        "seeds": [0], "steps": {"pendulum": 100}, "demos_train": 2, "demos_test": 1,
+        "classifiers": ["fast"], "reward_classifiers": ["fast"],
+        "classifier_train": {"epochs": 1}}))
+    bench = _load("classifier_stage")
+    out = tmp_path / "stage.json"
+    monkeypatch.setattr(sys, "argv", [
+        "classifier_stage.py", "--preset", str(preset), "--workers", "1", "--workers", "2",
+        "--arm", "fast", "--arm", "fast:precise_bn_frames=64", "--json", str(out)])
+    bench.main()
+    text = capsys.readouterr().out
+    assert "demonstrations, 2 worker(s):" in text and "(speed-up)" in text
+    res = json.loads(out.read_text())
+    prints = res["fingerprints"]
+    assert prints["1"] == prints["2"] and len(prints["1"]) == 2  # train and test sets
+    assert [a["arm"] for a in res["arms"]] == ["fast", "fast:precise_bn_frames=64"]
+    assert all(0 <= a["accuracy"] <= 1 for a in res["arms"])

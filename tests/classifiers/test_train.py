@@ -65,6 +65,33 @@ def test_same_seed_same_result(train_ds: DemoDataset) -> None:
     assert strip == [{k: v for k, v in r.items() if k != "seconds"} for r in hb.records]
 
 
+def test_precise_bn_on_a_subset_sets_the_statistics_of_those_frames(
+        train_ds: DemoDataset) -> None:
+    from visreward.classifiers.train import _bn_frames, _recompute_bn_stats
+
+    kw = {**FAST_TRAIN, "epochs": 1}
+    clf, _ = train_classifier(train_ds, TINY_FAST, precise_bn_frames=16, **kw)
+    assert clf.metadata["train_config"]["precise_bn_frames"] == 16
+    fs = train_ds.frame_set()
+    sub = _bn_frames(fs, 16, seed=0)
+    assert len(sub) == 16 and len(_bn_frames(fs, 10**6, seed=0)) == len(fs)
+    np.testing.assert_array_equal(sub.frames, _bn_frames(fs, 16, seed=0).frames)  # seeded
+    model = clf.model
+    _recompute_bn_stats(model, sub, batch_size=8)
+    bn = next(m for m in model.modules() if isinstance(m, torch.nn.BatchNorm2d))
+    means = []
+    model.train()
+    with torch.no_grad():  # the first BatchNorm's input: its running mean is their mean
+        hook = bn.register_forward_hook(lambda m, i, o: means.append(i[0].mean((0, 2, 3))))
+        model(torch.from_numpy(sub.frames))
+        hook.remove()
+    model.eval()
+    torch.testing.assert_close(bn.running_mean, means[0], rtol=1e-4, atol=1e-5)
+    with pytest.raises(ConfigError, match="precise_bn_frames must be an integer >= 2 or "
+                                          "None, got 1"):
+        train_classifier(train_ds, TINY_FAST, precise_bn_frames=1, **kw)
+
+
 def test_split_holds_out_whole_episodes(train_ds: DemoDataset) -> None:
     fs = train_ds.frame_set()
     tr, va = split_by_episode(fs.episode, fs.success, 0.25, seed=0)

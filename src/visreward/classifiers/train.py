@@ -69,6 +69,10 @@ class TrainConfig:
         augment_shift: the largest shift of ``augment`` in pixels.
         precise_bn: after each epoch, recompute BatchNorm statistics over the training
             frames (one extra forward pass) so eval-mode predictions match training.
+        precise_bn_frames: recompute them over this many training frames, drawn once from
+            ``seed`` (``None``, the default: all of them). Population statistics need far
+            fewer frames than a study's 10 000: on Fetch's 9600 training frames the pass
+            over all of them took a third of the stride-4 T-CNN's epoch.
         max_minutes: optional wall-clock cap (``None``, the default: none); training stops
             after the step that passes it. A cap makes the result depend on the machine's
             load, so it is off unless asked for; ``epochs`` and ``patience`` bound the time.
@@ -100,6 +104,7 @@ class TrainConfig:
     augment: bool = False
     augment_shift: int = 4
     precise_bn: bool = True
+    precise_bn_frames: int | None = None
     max_minutes: float | None = None
     num_threads: int | None = None
     kinds: tuple[str, ...] | None = None
@@ -128,6 +133,10 @@ class TrainConfig:
                 self.ignore_band == 0 or self.ignore_band > 1):
             raise ConfigError(f"ignore_band must be 0 (off) or a factor > 1 of the success "
                               f"threshold, got {self.ignore_band!r}")
+        if self.precise_bn_frames is not None and (
+                not isinstance(self.precise_bn_frames, int) or self.precise_bn_frames < 2):
+            raise ConfigError(f"precise_bn_frames must be an integer >= 2 or None, got "
+                              f"{self.precise_bn_frames!r}")
         if self.patience < 0 or self.min_delta < 0:
             raise ConfigError(f"patience and min_delta must be >= 0, got {self.patience}, "
                               f"{self.min_delta}")
@@ -197,6 +206,16 @@ def _recompute_bn_stats(model: nn.Module, fs: FrameSet, batch_size: int) -> None
                 model(*_on(model, frames))
     for bn, momentum in zip(bns, momenta, strict=True):
         bn.momentum = momentum
+
+
+def _bn_frames(tr: FrameSet, frames: int | None, seed: int) -> FrameSet:
+    """The training frames that precise BN reads: ``frames`` of them drawn with ``seed``
+    (in their order), or all."""
+    if frames is None or frames >= len(tr):
+        return tr
+    keep = np.zeros(len(tr), dtype=bool)
+    keep[np.random.default_rng(seed).choice(len(tr), frames, replace=False)] = True
+    return tr.subset(keep)
 
 
 def _validate(model: nn.Module, fs: FrameSet, batch_size: int) -> dict[str, float]:
@@ -292,12 +311,13 @@ def _fit(model: nn.Module, tr: FrameSet, va: FrameSet, cfg: TrainConfig,
     rng = np.random.default_rng(cfg.seed)
     gen = torch.Generator().manual_seed(cfg.seed)
     best_state, best_bce, stale = copy.deepcopy(model.state_dict()), math.inf, 0
+    bn_frames = _bn_frames(tr, cfg.precise_bn_frames, cfg.seed)
     bar = tqdm(range(1, cfg.epochs + 1), desc=desc, disable=not cfg.progress_bar, leave=False)
     for epoch in bar:
         losses, timed_out = _epoch(model, opt, tr, cfg, pw, rng, gen, start)
         rec = {"epoch": float(epoch), **losses}
         if cfg.precise_bn:
-            _recompute_bn_stats(model, tr, cfg.batch_size)
+            _recompute_bn_stats(model, bn_frames, cfg.batch_size)
         if len(va):
             rec.update(_validate(model, va, cfg.batch_size))
         rec["seconds"] = time.perf_counter() - start

@@ -26,9 +26,16 @@ eval_episodes: 100
 curve_every: 1000
 curve_episodes: 10
 checkpoint_every: 5000
-classifiers: [tcnn]
-reward_classifiers: [tcnn]
-classifier_train: {epochs: 3}
+# The classifier stage, since session 21 (issue 34): the stride-4 T-CNN, 2 epochs, precise
+# BatchNorm over 2048 of the training frames, demonstrations recorded on both workers:
+# 83.1 s against 277.7 s at bba8988 (T-CNN, 3 epochs, one process), Table 2 on the 10 test
+# episodes 0.999 / 0.999 / 1.000 / 0.9995 / 1.000 against 1.000 on every metric
+# (benchmarks/classifier_stage.py --base bba8988; docs/results/speed.md). Its stored
+# results were made with the T-CNN, 3 epochs: a rerun retrains the classifier and redoes
+# the visual runs.
+classifiers: [tcnn-s4]
+reward_classifiers: [tcnn-s4]
+classifier_train: {epochs: 2, precise_bn_frames: 2048}
 demos_train: 40
 demos_test: 10
 demos_random: 10
