@@ -348,6 +348,15 @@ def test_controls_stand_beside_every_demonstration_run(tmp_path):
     bc = specs[4]
     assert bc.steps == 0 and bc.control == "bc-only" and bc.reward == "constant"
     assert specs[3].steps == 10 and specs[3].control == ""
+    # a study's BC overrides stay with the runs that have a BC term (constant too: the
+    # same recipe), and leave out the runs without one, which would refuse them
+    bc_over = {**ok, "engine": "sbx",
+               "overrides": {"sac": {"bc_weight": 5, "learning_starts": 0}}}
+    for s in run_specs(parse_config(bc_over), Store(tmp_path)):
+        if s.algo == "sac" and s.demo_ratio:
+            assert s.overrides.get("bc_weight") == (None if s.control else 5), s.slug
+            assert s.overrides["learning_starts"] == 0
+            s.hyperparams()  # none refuses its overrides
     for bad, message in (({"demo_ratio": [0]}, "needs a ratio > 0"),
                          ({"controls": ["bogus"]}, "are not controls; allowed: constant"),
                          ({"rewards": ["sparse", "constant"]}, "both a reward and a control"),

@@ -63,6 +63,20 @@ def _run_controls(cfg: StudyConfig, reward: str, ratio: float, mode: str) -> tup
     return ("", "no-demo-batch") if ablate else ("",)
 
 
+NO_BC_KEYS = ("bc_weight", "bc_qfilter")
+"""Overrides of a study's BC term, which its ``bc-only`` and ``no-demo-batch`` runs (no BC
+term) leave out: a run refuses them (:meth:`RunSpec.hyperparams`)."""
+
+
+def _overrides(cfg: StudyConfig, algo: str, control: str) -> dict[str, Any]:
+    """The study's overrides of ``algo`` for a run with ``control`` (``""``: none)."""
+    out = dict(cfg.overrides.get(algo, {}))
+    if control:
+        for key in NO_BC_KEYS:
+            out.pop(key, None)
+    return out
+
+
 def _control_specs(cfg: StudyConfig, task: str, algo: str) -> list[RunSpec]:
     """The ``constant`` and ``bc-only`` controls of one task x algorithm: one run per
     demonstration ratio > 0 and seed."""
@@ -73,7 +87,7 @@ def _control_specs(cfg: StudyConfig, task: str, algo: str) -> list[RunSpec]:
             steps = 0 if bc_only else cfg.steps[task]
             out.append(RunSpec(
                 task=task, algo=algo, reward="constant", seed=seed, steps=steps,
-                overrides=dict(cfg.overrides.get(algo, {})),
+                overrides=_overrides(cfg, algo, "bc-only" if bc_only else ""),
                 eval_every=min(cfg.curve_every, steps or cfg.curve_every),
                 eval_episodes=cfg.curve_episodes,
                 checkpoint_every=min(cfg.checkpoint_every, steps or cfg.checkpoint_every),
@@ -106,7 +120,7 @@ def run_specs(cfg: StudyConfig, store: Store) -> list[RunSpec]:
                             seed=seed,
                             steps=cfg.steps[task],
                             classifier=str(store.classifier(task, arch)) if arch else None,
-                            overrides=dict(cfg.overrides.get(algo, {})),
+                            overrides=_overrides(cfg, algo, control),
                             eval_every=min(cfg.curve_every, cfg.steps[task]),
                             eval_episodes=cfg.curve_episodes,
                             checkpoint_every=min(cfg.checkpoint_every, cfg.steps[task]),
