@@ -16,7 +16,7 @@ import numpy as np
 from tqdm import tqdm
 
 from visreward.demos.dataset import DemoDataset, Episode
-from visreward.errors import ConfigError
+from visreward.errors import ConfigError, UnknownNameError
 from visreward.provenance import provenance
 from visreward.tasks import Task, episode_length, episode_success, get_task
 from visreward.tasks.rendering import render_rgb
@@ -138,7 +138,7 @@ def _by_name(task: Task) -> bool:
     in code and not registered cannot be sent to one)."""
     try:
         return get_task(task.name, threshold=task.threshold).describe() == task.describe()
-    except Exception:  # not registered under its name
+    except UnknownNameError:  # not registered under its name
         return False
 
 
