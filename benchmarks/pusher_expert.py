@@ -189,12 +189,30 @@ class _BarPusher(_ExpertBase):
         return self._finish(env, tau)
 
 
+def _arm_contacts(m: Any, d: Any, obj: int) -> int:
+    """Contact points between body ``obj`` and the arm (body 0, the world, is the table)."""
+    return sum(1 for c in d.contact[: d.ncon]
+               if obj in (m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2])
+               and 0 not in (m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]))
+
+
 def _touching(u: Any, obj: int) -> bool:
-    for c in u.data.contact[: u.data.ncon]:
-        bodies = {int(u.model.geom_bodyid[c.geom1]), int(u.model.geom_bodyid[c.geom2])}
-        if obj in bodies and 0 not in bodies:  # body 0 (world) is the table
-            return True
-    return False
+    return _arm_contacts(u.model, u.data, obj) > 0
+
+
+def _static_push(m: Any, d: Any, qpos0: np.ndarray, q: np.ndarray, obj: int,
+                 direction: np.ndarray) -> tuple[float, int]:
+    """The arm posed at joint angles ``q`` (the rest of the state ``qpos0``, at rest): the
+    constraint force on the object's slide joints along ``direction`` (xy) and its contact
+    points with the arm."""
+    d.qpos[:] = qpos0
+    d.qpos[:7] = q
+    d.qvel[:] = 0.0
+    d.ctrl[:] = 0.0
+    mujoco.mj_forward(m, d)
+    force_xy = d.qfrc_constraint[[m.joint("obj_slidex").dofadr[0],
+                                  m.joint("obj_slidey").dofadr[0]]]
+    return float(force_xy @ direction), _arm_contacts(m, d, obj)
 
 
 def episode(task: Any, env: Any, seed: int, bar: bool = False) -> dict[str, Any]:
@@ -265,17 +283,8 @@ def _bar_force(task: Any, seed: int, pens: np.ndarray) -> list[tuple[float, floa
         target[2] = expert.Z_PUSH
         for _ in range(5):
             expert._ik(target, direction, iters=40)
-        d.qpos[:] = qpos0
-        d.qpos[:7] = expert._q_ref
-        d.qvel[:] = 0.0
-        d.ctrl[:] = 0.0
-        mujoco.mj_forward(m, d)
-        force_xy = d.qfrc_constraint[[m.joint("obj_slidex").dofadr[0],
-                                      m.joint("obj_slidey").dofadr[0]]]
-        points = sum(1 for c in d.contact[: d.ncon]
-                     if obj_id in (m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2])
-                     and 0 not in (m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]))
-        out.append((float(pen), float(force_xy @ direction[:2]), points))
+        force, points = _static_push(m, d, qpos0, expert._q_ref, obj_id, direction[:2])
+        out.append((float(pen), force, points))
     env.close()
     return out
 
@@ -314,18 +323,8 @@ def _corner_force(task: Any, seed: int, pens: np.ndarray) -> list[tuple[float, f
             jac = np.vstack([jp[:, :7], jr[:, :7]])
             q = np.clip(q + jac.T @ np.linalg.solve(jac @ jac.T + 1e-4 * np.eye(6), err),
                         low, high)
-        d.qpos[:] = qpos0
-        d.qpos[:7] = q
-        d.qvel[:] = 0.0
-        d.ctrl[:] = 0.0
-        mujoco.mj_forward(m, d)
-        force_xy = d.qfrc_constraint[[m.joint("obj_slidex").dofadr[0],
-                                      m.joint("obj_slidey").dofadr[0]]]
-        points = sum(1 for c in d.contact[: d.ncon]
-                     if obj_id in (m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2])
-                     and 0 not in (m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]))
-        out.append((float(pen), float(force_xy @ push) if np.linalg.norm(err) < 1e-3
-                    else float("nan"), points))
+        force, points = _static_push(m, d, qpos0, q, obj_id, push)
+        out.append((float(pen), force if np.linalg.norm(err) < 1e-3 else float("nan"), points))
     env.close()
     return out
 

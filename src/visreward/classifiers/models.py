@@ -201,9 +201,8 @@ def _trunk(cfg: ArchConfig) -> tuple[nn.Sequential, int]:
         layers += [first(widths[0], s, stride=s), nn.ReLU(inplace=True),
                    nn.BatchNorm2d(widths[0])]
         c, widths = widths[0], widths[1:]
-    for i, w in enumerate(widths):
-        layers.append(conv_block(c, w, first(w, 3, padding=1) if not layers and i == 0
-                                 else None))
+    for w in widths:  # the first conv reads the frame: with no stem, the first block's
+        layers.append(conv_block(c, w, None if layers else first(w, 3, padding=1)))
         c = w
     return nn.Sequential(*layers), c
 
