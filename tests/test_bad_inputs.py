@@ -58,6 +58,10 @@ def test_threshold_must_be_positive(tmp_path, capsys, value):
     ({"overrides": {"ppo": {"action_noise": "normal"}}}, "action_noise is for off-policy"),
     ({"tasks": ["pendulm"], "steps": {"pendulm": 10}},
      "tasks: unknown task 'pendulm'. Did you mean 'pendulum'?"),
+    ({"engine": "sbx", "demo_ratio": [0.5], "overrides": {"sac": {"bc_decay_steps": 500}}},
+     "overrides['sac']: bc_decay_steps=500 decays the BC term, and bc_weight is 0"),
+    ({"overrides": {"sac": {"bc_decay_steps": 2.5}}},
+     "bc_decay_steps must be an integer >= 0, got 2.5"),
 ])
 def test_study_config_errors(tmp_path, capsys, change, fragment):
     with pytest.raises(ConfigError) as err:
@@ -68,6 +72,15 @@ def test_study_config_errors(tmp_path, capsys, change, fragment):
     path.write_text(yaml.safe_dump({**OK, **change}))
     code, err_text = run(capsys, "study", "run", str(path), "--out", str(tmp_path / "s"))
     assert code == 2 and fragment in err_text and not (tmp_path / "s").exists()
+
+
+def test_overrides_are_checked_on_top_of_the_demonstration_recipe():
+    """A key that needs another finds it in the task's packaged recipe: Fetch's has a BC
+    term, so its weight may decay (Pendulum's has none: refused above)."""
+    cfg = parse_config({**OK, "tasks": ["fetch-reach"], "steps": {"fetch-reach": 10},
+                        "engine": "sbx", "demo_ratio": [0.5],
+                        "overrides": {"sac": {"bc_decay_steps": 500, "bc_qfilter": True}}})
+    assert cfg.overrides["sac"]["bc_decay_steps"] == 500
 
 
 def test_a_config_built_in_code_is_validated():

@@ -122,6 +122,8 @@ def test_demo_episodes_takes_the_first_n_episodes_of_the_kinds(demos):
     (dict(demo_episodes=0), "demo_episodes must be an integer >= 1"),
     (dict(demo_episodes=2, demo_ratio=0.0, demos=None), "demo_episodes must be an integer"),
     (dict(control="no-demo-batch", overrides={**CLONE, "bc_weight": 1}), "has no BC term"),
+    (dict(control="no-demo-batch", overrides={**CLONE, "bc_decay_steps": 500}),
+     "drop the override\\(s\\) bc_decay_steps"),
 ])
 def test_bad_controls_get_one_clear_error(demos, kw, message):
     with pytest.raises(ConfigError, match=message):
@@ -138,6 +140,10 @@ def test_bad_controls_get_one_clear_error(demos, kw, message):
      "at batch size 256 gives round(0.256) = 0 demonstration rows"),
     (["--reward", "sparse", "--steps", "100", "bc_weight=0", "bc_qfilter=true"],
      "bc_weight is 0 (no BC term)"),
+    (["--reward", "sparse", "--steps", "100", "bc_weight=0", "bc_decay_steps=500"],
+     "bc_decay_steps=500 decays the BC term, and bc_weight is 0"),
+    (["--reward", "sparse", "--steps", "100", "bc_decay_steps=-1"],
+     "bc_decay_steps must be an integer >= 0, got -1"),
     (["--steps", "100"], "--reward is required"),
 ])
 def test_bad_control_runs_are_refused_before_any_file(tmp_path, capsys, demos, args, message):

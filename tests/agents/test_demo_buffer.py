@@ -321,8 +321,9 @@ def test_the_bc_settings_change_the_actor_update_as_documented(demos, algo):
     """The same update (state, batch, noise) under each setting: with bc_weight 0 the actor
     moves as under the engine's own SAC / TD3, its loss the same; bc_weight 50 adds the BC
     term to the loss and moves the actor elsewhere; the Q-filter (which drops the
-    demonstration rows the critic rates below the actor's own actions) shrinks the term.
-    The critic's update is the same under all four."""
+    demonstration rows the critic rates below the actor's own actions) shrinks the term;
+    bc_decay_steps 1000 makes weight 50 at step 500 the update of weight 25, and at step
+    1000 and after the update of weight 0. The critic's update is the same under all."""
     import jax
     import sbx
 
@@ -344,21 +345,29 @@ def test_the_bc_settings_change_the_actor_update_as_documented(demos, algo):
             model.ent_coef_state = ent
         return loss, params[:n_actor], params[n_actor:]
 
-    def with_bc(weight, qfilter=False):
+    def with_bc(weight, qfilter=False, decay=0, at=None):
         def train():
-            model.bc_weight, model.bc_qfilter = weight, qfilter
+            model.bc_weight, model.bc_qfilter, model.bc_decay_steps = weight, qfilter, decay
+            model.num_timesteps = now if at is None else at
             model.train(gradient_steps=steps, batch_size=32)
         return update(train)
 
     def gap(a, b):
         return max(float(np.abs(x - y).max()) for x, y in zip(a, b, strict=True))
 
+    now = model.num_timesteps
     plain = update(lambda: {"sac": sbx.SAC, "td3": sbx.TD3}[algo].train(model, steps, 32))
     zero, bc, filtered = with_bc(0.0), with_bc(50.0), with_bc(50.0, qfilter=True)
     assert zero[0] == pytest.approx(plain[0], rel=1e-6) and gap(zero[1], plain[1]) < 1e-6
     assert bc[0] > plain[0] + 1 and gap(bc[1], plain[1]) > 1e-4
     assert plain[0] < filtered[0] < bc[0] - 0.1
-    for _, _, critic in (zero, bc, filtered):
+    half, half_decayed = with_bc(25.0), with_bc(50.0, decay=1000, at=500)
+    assert half_decayed[0] == pytest.approx(half[0], rel=1e-6)
+    assert gap(half_decayed[1], half[1]) < 1e-6
+    for at in (1000, 5000):
+        done = with_bc(50.0, decay=1000, at=at)
+        assert done[0] == pytest.approx(plain[0], rel=1e-6) and gap(done[1], plain[1]) < 1e-6
+    for _, _, critic in (zero, bc, filtered, half_decayed):
         assert gap(critic, plain[2]) < 1e-6
 
 

@@ -31,15 +31,18 @@ ACTION_NOISE: dict[str, Any] = {
 INTERVENE_KEYS = ("intervene_episodes", "intervene_share", "intervene_after")
 """Interventions as in HIL-SERL (:mod:`visreward.agents.interventions`)."""
 _OWN_KEYS = {"n_envs", "vec_env", "action_noise", "action_noise_std", "reward_scale",
-             "bc_weight", "bc_qfilter", "bc_pretrain_steps", *INTERVENE_KEYS}
+             "bc_weight", "bc_qfilter", "bc_decay_steps", "bc_pretrain_steps", *INTERVENE_KEYS}
 """``reward_scale``: the training rewards are multiplied by it (not the learning curve's
 oracle returns, nor the evaluation's). ``bc_weight`` (> 0) and ``bc_qfilter``: a
 behaviour-cloning term on the demonstration rows of the actor's batch (SAC, TD3 on SBX, with
-``demo_ratio`` > 0; :mod:`visreward.agents.bc`). ``bc_pretrain_steps``: gradient steps of
+``demo_ratio`` > 0; :mod:`visreward.agents.bc`); ``bc_decay_steps``: its weight falls
+linearly to 0 at that step (0: it stays). ``bc_pretrain_steps``: gradient steps of
 behaviour cloning on the demonstrations before RL (the same engine and algorithm).
 ``intervene_*``: the scripted expert takes over some early episodes
 (:mod:`visreward.agents.interventions`; off-policy runs with ``demo_ratio`` > 0)."""
-BC_KEYS = ("bc_weight", "bc_qfilter")
+BC_KEYS = ("bc_weight", "bc_qfilter", "bc_decay_steps")
+"""The keys of the BC term (attributes of the model, saved with it); a run with no BC term
+(a control) has none of them."""
 BC_ALGOS = ("sac", "td3")
 """The algorithms with a BC term and BC pretraining (on SBX: :mod:`visreward.agents.bc`)."""
 VEC_ENVS = ("dummy", "subproc")
@@ -89,9 +92,12 @@ def hyperparams(algo: str, task: str, overrides: dict[str, Any] | None = None, *
     return params
 
 
-def check_hyperparams(algo: str, params: dict[str, Any], engine: str = DEFAULT_ENGINE) -> None:
+def check_hyperparams(algo: str, params: dict[str, Any], engine: str = DEFAULT_ENGINE, *,
+                      alone: bool = False) -> None:
     """Name every key the algorithm's constructor on ``engine`` does not take, or takes but
-    does not implement (before any work starts)."""
+    does not implement (before any work starts). ``alone``: ``params`` are overrides, to be
+    applied on top of packaged entries, so a key that needs another (``bc_qfilter``,
+    ``bc_decay_steps``: ``bc_weight``) is checked by its value alone."""
     import difflib
     import inspect
 
@@ -115,7 +121,7 @@ def check_hyperparams(algo: str, params: dict[str, Any], engine: str = DEFAULT_E
         v = params.get(key, default)
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not v > 0:
             raise ConfigError(f"{key} must be a number > 0, got {v!r}")
-    _check_bc(algo, params, engine)
+    _check_bc(algo, params, engine, alone)
     _check_interventions(algo, params)
     if bad:
         hints = []
@@ -127,19 +133,25 @@ def check_hyperparams(algo: str, params: dict[str, Any], engine: str = DEFAULT_E
     eng.translate(algo, params)
 
 
-def _check_bc(algo: str, params: dict[str, Any], engine: str) -> None:
+def _check_bc(algo: str, params: dict[str, Any], engine: str, alone: bool = False) -> None:
     w = params.get("bc_weight", 0)
     if not isinstance(w, (int, float)) or isinstance(w, bool) or w < 0:
         raise ConfigError(f"bc_weight must be a number >= 0, got {w!r}")
+    has_term = w or (alone and "bc_weight" not in params)  # alone: an entry may give it
     q = params.get("bc_qfilter", False)
     if not isinstance(q, bool):
         raise ConfigError(f"bc_qfilter must be true or false, got {q!r}")
-    if q and not w:
+    if q and not has_term:
         raise ConfigError("bc_qfilter filters the BC term, and bc_weight is 0 (no BC term): "
                           "set bc_weight > 0 or drop bc_qfilter")
+    d = _count(params, "bc_decay_steps")
+    if d and not has_term:
+        raise ConfigError(f"bc_decay_steps={d} decays the BC term, and bc_weight is 0 (no BC "
+                          f"term): set bc_weight > 0 or drop bc_decay_steps")
     n = _count(params, "bc_pretrain_steps")
-    if (w or q or n) and (engine != "sbx" or algo not in BC_ALGOS):
-        raise ConfigError(f"bc_weight, bc_qfilter and bc_pretrain_steps are implemented for "
+    if (w or q or d or n) and (engine != "sbx" or algo not in BC_ALGOS):
+        raise ConfigError(f"bc_weight, bc_qfilter, bc_decay_steps and bc_pretrain_steps are "
+                          f"implemented for "
                           f"{' and '.join(BC_ALGOS)} on engine 'sbx', not {algo} on {engine!r}")
 
 

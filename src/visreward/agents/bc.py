@@ -16,7 +16,10 @@ its two terms, so that ``bc_weight`` keeps its meaning whatever the reward's sca
 
 Hyperparameter keys (visreward's own, see :mod:`visreward.agents.algos`): ``bc_weight``
 (> 0 selects :class:`BCSAC` or :class:`BCTD3`; SAC or TD3 on the ``sbx`` engine, with
-``demo_ratio`` > 0) and ``bc_qfilter`` (bool).
+``demo_ratio`` > 0), ``bc_qfilter`` (bool) and ``bc_decay_steps`` (0: the weight stays
+``bc_weight``; N > 0: it falls linearly from ``bc_weight`` at step 0 to 0 at step N and
+stays 0, so that what the actor learns after step N comes from the critic, that is from
+the reward, alone). :func:`bc_weight_at` is the schedule.
 
 :func:`clone_actor` (key ``bc_pretrain_steps``) initialises the actor by behaviour cloning
 before RL starts, minimising the same error |a - a_demo|^2 over whole batches of
@@ -34,6 +37,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from sbx import SAC, TD3
+
+
+def bc_weight_at(weight: float, decay_steps: int, step: int) -> float:
+    """The BC term's weight at environment step ``step``: ``weight`` when ``decay_steps`` is
+    0, else ``weight * max(0, 1 - step / decay_steps)``."""
+    if not decay_steps:
+        return float(weight)
+    return float(weight) * max(0.0, 1.0 - step / decay_steps)
 
 
 def _bc_error(pi: jax.Array, demo_actions: jax.Array) -> jax.Array:
@@ -90,7 +101,8 @@ def _min_q(qf_state: Any, dropout_key: jax.Array) -> Any:
 
 
 def _bc_term(q_min: Any, observations: jax.Array, actions: jax.Array, pi: jax.Array,
-             min_qf_pi: jax.Array, n_demo: int, bc_weight: float, qfilter: bool) -> jax.Array:
+             min_qf_pi: jax.Array, n_demo: int, bc_weight: jax.Array,
+             qfilter: bool) -> jax.Array:
     """The BC term of the module docstring on the first ``n_demo`` rows (with the Q-filter:
     only where the critic rates the demonstration action above the actor's)."""
     err = _bc_error(pi[:n_demo], actions[:n_demo])
@@ -109,12 +121,17 @@ class _WithBC:
 
     bc_weight: float = 0.0
     bc_qfilter: bool = False
+    bc_decay_steps: int = 0
+    num_timesteps: int
     replay_buffer: Any
 
     def train(self, gradient_steps: int, batch_size: int) -> None:
         n_demo = int(getattr(self.replay_buffer, "demo_per_batch", 0))
+        # a traced scalar, not a static argument: a weight that decays compiles once
+        weight = jnp.float32(bc_weight_at(self.bc_weight, int(self.bc_decay_steps),
+                                          int(self.num_timesteps)))
         loop = partial(type(self)._bc_train, n_demo=n_demo,  # type: ignore[attr-defined]
-                       bc_weight=float(self.bc_weight), qfilter=bool(self.bc_qfilter))
+                       bc_weight=weight, qfilter=bool(self.bc_qfilter))
         self.__dict__["_train"] = loop  # shadows the class's loop for this call
         try:
             super().train(gradient_steps, batch_size)  # type: ignore[misc]
@@ -127,10 +144,10 @@ class BCSAC(_WithBC, SAC):
     docstring)."""
 
     @staticmethod
-    @partial(jax.jit, static_argnames=["n_demo", "bc_weight", "qfilter"])
+    @partial(jax.jit, static_argnames=["n_demo", "qfilter"])
     def update_actor_bc(actor_state: Any, qf_state: Any, ent_coef_state: Any,
                         observations: jax.Array, actions: jax.Array, key: jax.Array,
-                        n_demo: int, bc_weight: float, qfilter: bool) -> Any:
+                        n_demo: int, bc_weight: jax.Array, qfilter: bool) -> Any:
         key, dropout_key, noise_key = jax.random.split(key, 3)
         q_min = _min_q(qf_state, dropout_key)
 
@@ -152,10 +169,10 @@ class BCSAC(_WithBC, SAC):
 
     @classmethod
     @partial(jax.jit, static_argnames=["cls", "gradient_steps", "policy_delay",
-                                       "policy_delay_offset", "n_demo", "bc_weight", "qfilter"])
+                                       "policy_delay_offset", "n_demo", "qfilter"])
     def _bc_train(cls, tau: float, target_entropy: Any, gradient_steps: int, data: Any,
                   policy_delay: int, policy_delay_offset: int, qf_state: Any, actor_state: Any,
-                  ent_coef_state: Any, key: jax.Array, *, n_demo: int, bc_weight: float,
+                  ent_coef_state: Any, key: jax.Array, *, n_demo: int, bc_weight: jax.Array,
                   qfilter: bool) -> Any:
         """SBX SAC's ``_train`` (the same loop of critic, target and delayed actor updates
         over the batches of ``data``), the actor's update with the BC term."""
@@ -210,9 +227,9 @@ class BCTD3(_WithBC, TD3):
     2021, on the demonstration rows only)."""
 
     @staticmethod
-    @partial(jax.jit, static_argnames=["n_demo", "bc_weight", "qfilter"])
+    @partial(jax.jit, static_argnames=["n_demo", "qfilter"])
     def update_actor_bc(actor_state: Any, qf_state: Any, observations: jax.Array,
-                        actions: jax.Array, key: jax.Array, n_demo: int, bc_weight: float,
+                        actions: jax.Array, key: jax.Array, n_demo: int, bc_weight: jax.Array,
                         qfilter: bool) -> Any:
         key, dropout_key = jax.random.split(key)
         q_min = _min_q(qf_state, dropout_key)
@@ -228,11 +245,11 @@ class BCTD3(_WithBC, TD3):
 
     @classmethod
     @partial(jax.jit, static_argnames=["cls", "gradient_steps", "policy_delay",
-                                       "policy_delay_offset", "n_demo", "bc_weight", "qfilter"])
+                                       "policy_delay_offset", "n_demo", "qfilter"])
     def _bc_train(cls, tau: float, gradient_steps: int, data: Any, policy_delay: int,
                   policy_delay_offset: int, target_policy_noise: float,
                   target_noise_clip: float, qf_state: Any, actor_state: Any, key: jax.Array,
-                  *, n_demo: int, bc_weight: float, qfilter: bool) -> Any:
+                  *, n_demo: int, bc_weight: jax.Array, qfilter: bool) -> Any:
         """SBX TD3's ``_train`` (critic, target and delayed actor updates over the batches
         of ``data``), the actor's update with the BC term."""
         batch_size = data.observations.shape[0] // gradient_steps

@@ -228,15 +228,16 @@ class RunSpec:
         """The run's resolved hyperparameters: the packaged entries of its algorithm, task
         (and, learning from demonstrations, the demonstration entries on its engine), then
         its overrides (see :func:`visreward.agents.algos.hyperparams`)."""
-        from visreward.agents.algos import hyperparams
+        from visreward.agents.algos import BC_KEYS, hyperparams
 
         params = hyperparams(self.algo, self.task, self.overrides,
                              demos=bool(self.demo_ratio), engine=self.engine)
         if self.control:  # no BC term: it would act on demonstration rows there are none of
-            if self.overrides.get("bc_weight") or self.overrides.get("bc_qfilter"):
+            given = [k for k in BC_KEYS if self.overrides.get(k)]
+            if given:
                 raise ConfigError(f"control {self.control!r} has no BC term: drop the "
-                                  f"overrides bc_weight / bc_qfilter")
-            for key in ("bc_weight", "bc_qfilter"):
+                                  f"override(s) {' / '.join(given)}")
+            for key in BC_KEYS:
                 params.pop(key, None)
         return params
 

@@ -170,18 +170,29 @@ def _names(key: str, vals: Any, reg: Any) -> list[str]:
     return out
 
 
-def _check_overrides(ov: Any, algos: Any, engine: str = "sb3") -> list[str]:
-    from visreward.agents.algos import ALGORITHMS, check_hyperparams
+def _check_overrides(c: StudyConfig) -> list[str]:
+    """Each algorithm's overrides: their keys and values alone, then, where the study has
+    demonstration runs, on top of each task's demonstration recipe (a key that needs
+    another, e.g. ``bc_decay_steps`` a BC term, may find it there)."""
+    from visreward.agents.algos import ALGORITHMS, check_hyperparams, hyperparams
+    from visreward.tasks import TASKS
 
+    ov, engine = c.overrides, c.engine
     if not isinstance(ov, dict) or not all(isinstance(v, dict) for v in ov.values()):
         return [f"overrides must map algorithm -> {{key: value}}, got {ov!r}"]
+    ratios = c.demo_ratio if isinstance(c.demo_ratio, (list, tuple)) else ()
+    demos = any(isinstance(r, (int, float)) and r > 0 for r in ratios)
+    tasks = [t for t in c.tasks if isinstance(t, str) and t in TASKS] if demos else []
     out = []
     for algo, params in ov.items():
         if algo not in ALGORITHMS:
             out.append(f"overrides: {UnknownNameError(ALGORITHMS.kind, str(algo), ALGORITHMS)}")
             continue
         try:
-            check_hyperparams(algo, params, engine)
+            check_hyperparams(algo, params, engine, alone=True)
+            for task in tasks:
+                check_hyperparams(algo, hyperparams(algo, task, params, demos=True,
+                                                    engine=engine), engine)
         except ConfigError as exc:
             out.append(f"overrides[{algo!r}]: {exc}")
     return out
@@ -282,7 +293,7 @@ def _check_training(c: StudyConfig) -> list[str]:
     if c.engine not in ENGINES:
         errors.append(f"engine: {UnknownNameError(ENGINES.kind, str(c.engine), ENGINES)}")
     else:
-        errors += _check_overrides(c.overrides, c.algorithms, c.engine)
+        errors += _check_overrides(c)
     if c.backend not in BACKENDS:
         errors.append(f"backend must be one of {', '.join(BACKENDS)}, got {c.backend!r}")
     rcs, trained = c.reward_classifiers, c.classifiers

@@ -63,16 +63,13 @@ def _run_controls(cfg: StudyConfig, reward: str, ratio: float, mode: str) -> tup
     return ("", "no-demo-batch") if ablate else ("",)
 
 
-NO_BC_KEYS = ("bc_weight", "bc_qfilter")
-"""Overrides of a study's BC term, which its ``bc-only`` and ``no-demo-batch`` runs (no BC
-term) leave out: a run refuses them (:meth:`RunSpec.hyperparams`)."""
-
-
 def _overrides(cfg: StudyConfig, algo: str, control: str) -> dict[str, Any]:
     """The study's overrides of ``algo`` for a run with ``control`` (``""``: none)."""
+    from visreward.agents.algos import BC_KEYS
+
     out = dict(cfg.overrides.get(algo, {}))
-    if control:
-        for key in NO_BC_KEYS:
+    if control:  # no BC term there: a control run refuses its keys (RunSpec.hyperparams)
+        for key in BC_KEYS:
             out.pop(key, None)
     return out
 
