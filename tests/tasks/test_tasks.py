@@ -18,10 +18,11 @@ def test_unknown_task_names_closest():
 
 def test_four_builtin_tasks():
     # the paper's four; Fetch through two stacked views (fixed, or following the goal) and
-    # Reacher through a camera that follows its target (from 0.4 m and from 0.2 m)
+    # Reacher through a camera that follows its target (from 0.4 m and from 0.2 m), Pusher
+    # from closer in
     assert set(ALL) == {"pendulum", "reacher", "pusher", "fetch-reach", "fetch-reach-2v",
                         "fetch-reach-goal", "reacher-goal", "reacher-close",
-                        "fetch-reach-close"}
+                        "fetch-reach-close", "pusher-close"}
     assert get_task("pendulum").threshold == 0.15
     for name in ("reacher", "pusher", "fetch-reach"):
         assert get_task(name).threshold == 0.01
@@ -159,6 +160,29 @@ def test_segmentation_finds_the_goal_markers_and_leaves_rgb_unchanged():
     assert marker_pixels(fenv, fetch.goal_markers)[0] > 0
     env.close()
     fenv.close()
+
+
+def test_pusher_close_is_pusher_through_a_closer_camera():
+    """pusher-close changes the camera alone (and its name): the same env, observation and
+    measure; at a reset its goal disc covers about four times the pixels (twice the pixels
+    per cm) and the object is in view."""
+    import dataclasses
+
+    from visreward.tasks.rendering import marker_pixels
+
+    paper, close = get_task("pusher"), get_task("pusher-close")
+    assert dataclasses.replace(close, name="pusher", camera=paper.camera,
+                               hyperparams_task=None) == paper
+    px = []
+    for task in (paper, close):
+        env = task.make_env()
+        obs, _ = env.reset(seed=0)
+        px.append((marker_pixels(env, task.goal_markers), obs, task.measure(env)))
+        env.close()
+    (goal_p, _), (goal_c, obj_c) = px[0][0], px[1][0]
+    assert goal_c > 3.5 * goal_p and obj_c > 200
+    np.testing.assert_array_equal(px[0][1], px[1][1])
+    assert px[0][2] == px[1][2]
 
 
 def test_pendulum_frames_with_cached_arrow_image_equal_gymnasiums():

@@ -119,6 +119,15 @@ REACHER_CAMERA = CameraSpec(
 PUSHER_CAMERA = CameraSpec(
     distance=1.1, azimuth=180.0, elevation=-80.0, lookat=(0.3, -0.1, -0.3), name="pusher-steep"
 )
+# Pusher from half the distance, from the side the arm does not reach over (beyond the
+# paper): 3.7 px per cm at the goal against PUSHER_CAMERA's 1.75, where 1 cm is the success
+# boundary; on the expert's last steps the arm hides none of the object and 13% of the
+# goal's ring around it, against 39% through PUSHER_CAMERA (experiments/pusher_views.py,
+# docs/results/pusher.md "A view for the classifier").
+PUSHER_CLOSE_CAMERA = CameraSpec(
+    distance=0.55, azimuth=270.0, elevation=-60.0, lookat=(0.45, -0.2, -0.3),
+    name="pusher-close",
+)
 FETCH_CAMERA = CameraSpec(
     distance=1.0, azimuth=90.0, elevation=-25.0, lookat=(1.3, 0.75, 0.55), name="fetch-side"
 )
@@ -223,6 +232,7 @@ BUILTIN_TASKS: tuple[Task, ...] = (
 )
 _FETCH = BUILTIN_TASKS[-1]
 _REACHER = next(t for t in BUILTIN_TASKS if t.name == "reacher")
+_PUSHER = next(t for t in BUILTIN_TASKS if t.name == "pusher")
 BUILTIN_TASKS += (
     # Fetch Reach through FETCH_TWO_VIEWS (beyond the paper; its env, goals and expert are
     # fetch-reach's): a visual reward is far harder to exploit through it (README, Tasks)
@@ -240,4 +250,8 @@ BUILTIN_TASKS += (
     # ...and from half the distance (beyond the paper)
     dataclasses.replace(_FETCH, name="fetch-reach-close", camera=FETCH_CLOSE_VIEWS,
                         hyperparams_task="fetch-reach"),
+    # Pusher through PUSHER_CLOSE_CAMERA: pusher's env, goal, expert, reward and threshold
+    # (beyond the paper)
+    dataclasses.replace(_PUSHER, name="pusher-close", camera=PUSHER_CLOSE_CAMERA,
+                        hyperparams_task="pusher"),
 )

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Issue 33, Deliver 2: the T-CNN through Pusher's paper camera and through pusher-close, on
+# the same episodes (the paper's data: 10 expert training episodes, seeds 0-9; 10 held-out
+# test episodes, seeds 1 000 000-1 000 009), then with the robot studies' negatives (40
+# expert, 10 random, 10 wander, 40 noisy-expert training episodes). Scores go beside each
+# checkpoint (TASK-tcnn.json); the table in docs/results/pusher.md is read from them.
+set -eu
+cd "$(dirname "$0")/../../.."
+out=${OUT:-studies/pusher-views}
+mkdir -p $out
+for task in pusher pusher-close; do
+  d=$out/$task
+  mkdir -p $d
+  [ -f $d/train10.h5 ] || .venv/bin/visreward demos collect --task $task --episodes 10 --seed 0 --workers 2 --out $d/train10.h5
+  [ -f $d/test.h5 ] || .venv/bin/visreward demos collect --task $task --episodes 10 --seed 1000000 --workers 2 --out $d/test.h5
+  [ -f $d/paper/$task-tcnn.pt ] || .venv/bin/visreward classifier train --task $task --arch tcnn --train $d/train10.h5 --test $d/test.h5 --out $d/paper/$task-tcnn.pt
+done
+for task in ${RICH_TASKS:-pusher-close}; do
+  d=$out/$task
+  [ -f $d/train-rich.h5 ] || .venv/bin/visreward demos collect --task $task --episodes 40 --seed 0 --random 10 --wander 10 --noisy 40 --workers 2 --out $d/train-rich.h5
+  [ -f $d/rich/$task-tcnn.pt ] || .venv/bin/visreward classifier train --task $task --arch tcnn --train $d/train-rich.h5 --test $d/test.h5 --out $d/rich/$task-tcnn.pt
+done
