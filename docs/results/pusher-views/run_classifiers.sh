@@ -2,7 +2,8 @@
 # Issue 33, Deliver 2: the T-CNN through Pusher's paper camera and through pusher-close, on
 # the same episodes (the paper's data: 10 expert training episodes, seeds 0-9; 10 held-out
 # test episodes, seeds 1 000 000-1 000 009), then with the robot studies' negatives (40
-# expert, 10 random, 10 wander, 40 noisy-expert training episodes). Scores go beside each
+# expert, 10 random, 10 wander, 40 noisy-expert training episodes; 3 epochs, as the robot
+# studies train). Scores go beside each
 # checkpoint (TASK-tcnn.json); the table in docs/results/pusher.md is read from them.
 set -eu
 cd "$(dirname "$0")/../../.."
@@ -18,5 +19,5 @@ done
 for task in ${RICH_TASKS:-pusher-close}; do
   d=$out/$task
   [ -f $d/train-rich.h5 ] || .venv/bin/visreward demos collect --task $task --episodes 40 --seed 0 --random 10 --wander 10 --noisy 40 --workers 2 --out $d/train-rich.h5
-  [ -f $d/rich/$task-tcnn.pt ] || .venv/bin/visreward classifier train --task $task --arch tcnn --train $d/train-rich.h5 --test $d/test.h5 --out $d/rich/$task-tcnn.pt
+  [ -f $d/rich/$task-tcnn.pt ] || .venv/bin/visreward classifier train --task $task --arch tcnn --train $d/train-rich.h5 --test $d/test.h5 --out $d/rich/$task-tcnn.pt epochs=3
 done
