@@ -15,8 +15,9 @@ it prints the share of states with the object and the goal each directly visible
 segmentation: the marker is the nearest surface on at least one pixel), how much of the
 object the arm hides (its visible pixels over its pixels with the arm moved away), how
 often the object is inside the frame, how much of the goal disc the arm hides (the same
-ratio: on a success frame the object itself covers most of it, so this is the ring's share), and the resolution at the goal: pixels per
-centimetre, from the goal disc's area at a reset (the object away from it). Command:
+ratio: on a success frame the object itself covers most of the disc, so this is the ring's
+share), and the resolution at the goal: pixels per centimetre, from the goal disc's area at
+a reset (the object away from it). Command:
 
     .venv/bin/python experiments/pusher_views.py [--episodes 20] [--states 200]
 """
