@@ -62,7 +62,7 @@ def test_expert_beats_random_policy(name: str) -> None:
     random_start = np.array([start for _, (start, _) in runs])
     np.testing.assert_array_equal(random_start, starts)  # same seeds, same initial states
     successes = [episode_success(m, task.threshold) for (_, m), _ in runs]
-    if name == "pusher":
+    if name.startswith("pusher"):  # pusher and its views: the same env and expert
         # the distance the expert removes: >= 90 % in at least 2 of 3 episodes (seeds 1, 2:
         # 98.6 % and 96.8 %; seed 0: 0 %); a random arm never reaches the object
         reduction = 1.0 - expert / starts

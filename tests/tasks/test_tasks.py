@@ -64,7 +64,7 @@ def _measure_from_obs(name, obs):
         return abs(float(np.arctan2(obs[1], obs[0])))
     if name.startswith("reacher"):  # [..., fingertip - target (x, y)]
         return float(np.linalg.norm(obs[8:10]))
-    if name == "pusher":  # [qpos 7, qvel 7, tips_arm, object, goal (x, y, z each)]
+    if name.startswith("pusher"):  # [qpos 7, qvel 7, tips_arm, object, goal (x, y, z each)]
         return float(np.linalg.norm(obs[17:19] - obs[20:22]))
     assert name.startswith("fetch-reach")  # achieved_goal is the grip site's position
     return float(np.linalg.norm(obs["achieved_goal"] - obs["desired_goal"]))
