@@ -38,6 +38,13 @@ def test_profile_run_files_every_sample_under_a_part(capsys, tmp_path):
         sum(res["parts"].values()), abs=0.01)
 
 
+def test_cli_startup_times_both_sides_and_prints_the_ratio(capsys):
+    """Against this checkout's own HEAD (exported with git archive), one run per side."""
+    assert _load("cli_startup").main(["--base", "HEAD", "--runs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "visreward --help, median of 1" in out and "this checkout" in out and "x" in out
+
+
 def test_update_cost_times_the_variants_side_by_side(capsys):
     """The plain update and the whole recipe (which builds every lever of the others)."""
     bench = _load("update_cost")
