@@ -14,13 +14,16 @@ its minimum and at the last step, each averaged over the episodes. The object's 
 from __future__ import annotations
 
 import argparse
-import json
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from visreward.agents.spec import RunSpec, load_model
+from visreward.demos.collect import episode_policy
+from visreward.io import read_json
 from visreward.tasks import get_task
 
 TEST_SEED = 1_000_000
@@ -53,23 +56,10 @@ def distances(task: Any, policy: Callable[[Any, int], Act], episodes: int) -> np
     return np.asarray(rows).mean(0)
 
 
-def _expert(task: Any) -> Callable[[Any, int], Act]:
-    """The scripted expert, reset as a recorded episode resets it."""
-    def policy(env: Any, seed: int) -> Act:
-        expert = task.expert()
-        expert.reset(env.unwrapped, np.random.default_rng(seed))
-        return lambda e, o: np.asarray(expert.act(e.unwrapped, o))
-
-    return policy
-
-
 def _run(run: Path) -> Callable[[Any, int], Act]:
     """A trained run's deterministic action."""
-    from visreward.agents.algos import model_class
-
-    cfg = json.loads((run / "config.json").read_text())
-    spec = cfg["spec"]
-    model = model_class(spec["algo"], spec["engine"], cfg["hyperparams"]).load(run / "model.zip")
+    spec = RunSpec.from_dict(read_json(run / "config.json")["spec"])
+    model = load_model(spec.algo, run / "model.zip", spec.engine)
     return lambda env, seed: lambda e, o: model.predict(o, deterministic=True)[0]
 
 
@@ -81,7 +71,7 @@ def main() -> None:
     args = p.parse_args()
     task = get_task(args.task)
     print(f"{'policy':<60} min tip-obj  last tip-obj  D_P start  min D_P  last D_P  [m]")
-    for name, policy in (("scripted expert", _expert(task)),
+    for name, policy in (("scripted expert", partial(episode_policy, task)),
                          *((str(r), _run(r)) for r in args.runs)):
         m = distances(task, policy, args.episodes)
         print(f"{name:<60} " + "  ".join(f"{v:10.3f}" for v in m))

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from visreward.demos.collect import record_episode
+from visreward.demos.collect import episode_policy
 from visreward.tasks import get_task
 from visreward.tasks.camera import CameraSpec
 from visreward.tasks.rendering import marker_pixels
@@ -54,15 +54,17 @@ def cameras() -> list[CameraSpec]:
 
 def states(task: Any, episodes: int, n_random: int) -> dict[str, list[tuple[np.ndarray, ...]]]:
     """The expert's states (every 5th step, and each episode's last), random states."""
-    env = task.make_env()
+    env = task.make_env(render=False)
     u: Any = env.unwrapped
     out: dict[str, list[tuple[np.ndarray, ...]]] = {"expert": [], "expert, last step": [],
                                                      "random": []}
     for s in range(episodes):
-        ep = record_episode(task, env, seed=1_000_000 + s)
-        env.reset(seed=ep.seed)
-        for t, a in enumerate(ep.actions):
-            env.step(a)
+        seed = 1_000_000 + s
+        obs, _ = env.reset(seed=seed)  # as record_episode steps an expert episode
+        env.action_space.seed(seed)
+        act = episode_policy(task, env, seed)
+        for t in range(task.episode_steps):
+            obs, *_ = env.step(np.asarray(act(env, obs), dtype=np.float32))
             if t % 5 == 4:
                 out["expert"].append((u.data.qpos.copy(), u.data.qvel.copy()))
         out["expert, last step"].append((u.data.qpos.copy(), u.data.qvel.copy()))

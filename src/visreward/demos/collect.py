@@ -40,10 +40,11 @@ def _flat_obs(env: gym.Env, obs: Any) -> np.ndarray:
     return np.asarray(gym.spaces.flatten(env.observation_space, obs), dtype=np.float64)
 
 
-def _episode_policy(task: Task, env: gym.Env, seed: int,
-                    kind: str) -> Callable[[gym.Env, Any], np.ndarray]:
+def episode_policy(task: Task, env: gym.Env, seed: int,
+                   kind: str = "expert") -> Callable[[gym.Env, Any], np.ndarray]:
     """The (env, obs) -> action policy of an episode of ``kind`` in ``env``, just reset
-    with ``seed`` (see :func:`record_episode`)."""
+    with ``seed``: what :func:`record_episode` acts with (an experiment that steps the
+    episode itself, without recording frames, acts with the same)."""
     if kind == "random":
         return lambda _e, _o: np.asarray(env.action_space.sample())
     if kind == "wander":
@@ -85,7 +86,7 @@ def record_episode(
     obs, _ = env.reset(seed=seed)
     reset_state = _flat_obs(env, obs)
     env.action_space.seed(seed)
-    act = policy or _episode_policy(task, env, seed, kind)
+    act = policy or episode_policy(task, env, seed, kind)
     frames, measures, states, actions = [], [], [], []
     for _ in range(task.episode_steps):
         action = np.asarray(act(env, obs), dtype=np.float32)

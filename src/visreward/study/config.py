@@ -170,6 +170,11 @@ def _names(key: str, vals: Any, reg: Any) -> list[str]:
     return out
 
 
+def _ratios(c: StudyConfig) -> tuple[Any, ...]:
+    """The study's ``demo_ratio`` values as given (none when it is not a list)."""
+    return tuple(c.demo_ratio) if isinstance(c.demo_ratio, (list, tuple)) else ()
+
+
 def _check_overrides(c: StudyConfig) -> list[str]:
     """Each algorithm's overrides: their keys and values alone, then, where the study has
     demonstration runs, on top of each task's demonstration recipe (a key that needs
@@ -180,8 +185,7 @@ def _check_overrides(c: StudyConfig) -> list[str]:
     ov, engine = c.overrides, c.engine
     if not isinstance(ov, dict) or not all(isinstance(v, dict) for v in ov.values()):
         return [f"overrides must map algorithm -> {{key: value}}, got {ov!r}"]
-    ratios = c.demo_ratio if isinstance(c.demo_ratio, (list, tuple)) else ()
-    demos = any(isinstance(r, (int, float)) and r > 0 for r in ratios)
+    demos = any(isinstance(r, (int, float)) and r > 0 for r in _ratios(c))
     tasks = [t for t in c.tasks if isinstance(t, str) and t in TASKS] if demos else []
     out = []
     for algo, params in ov.items():
@@ -373,7 +377,7 @@ def _check_controls(c: StudyConfig) -> list[str]:
         errors.append(f"controls {bad} are not controls; allowed: {', '.join(allowed)}")
     if len(set(map(str, ctl))) != len(ctl):
         errors.append(f"controls must not repeat one, got {list(ctl)!r}")
-    ratios = c.demo_ratio if isinstance(c.demo_ratio, (list, tuple)) else ()
+    ratios = _ratios(c)
     if (ctl or n is not None) and not any(r for r in ratios):
         errors.append("controls and demo_episodes stand beside demonstration runs: demo_ratio "
                       f"needs a ratio > 0, got {list(ratios)!r}")
