@@ -96,3 +96,22 @@ def test_demo_throughput_prints_the_pair_ratio(inputs):
                  "--repeat", 1, "--demos", inputs / "train.h5")
     last = out.strip().splitlines()[-1]
     assert "pendulum sac on sb3, 150 steps, 1 pairs" in last and "ratio " in last, out
+
+
+def test_pusher_reach_says_the_expert_touches_the_object():
+    """One test episode of the scripted expert: its fingertips come within the object's
+    radius plus a few cm of its centre, and it removes most of D_P."""
+    out = _bench("pusher_reach.py", "--task", "pusher", "--episodes", 1)
+    row = next(line for line in out.splitlines() if line.startswith("scripted expert"))
+    near, _last, start, _nearest, last = map(float, row.split()[2:])
+    assert near < 0.07 and last < 0.2 * start, row
+
+
+def test_pusher_views_measures_every_camera():
+    """Every camera gets a row with five figures for each of the three state sets (the
+    expert's states, their last steps, random states)."""
+    out = _bench("pusher_views.py", "--episodes", 1, "--states", 2)
+    rows = [line for line in out.splitlines()
+            if line.startswith(("task camera (pusher-steep)", "d0."))]
+    assert len(rows) == 28 and any(r.startswith("d0.55 az270 el-60") for r in rows)
+    assert all(r.count(" / ") == 3 * 4 for r in rows), rows
