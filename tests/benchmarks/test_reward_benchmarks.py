@@ -115,3 +115,14 @@ def test_pusher_views_measures_every_camera():
             if line.startswith(("task camera (pusher-steep)", "d0."))]
     assert len(rows) == 28 and any(r.startswith("d0.55 az270 el-60") for r in rows)
     assert all(r.count(" / ") == 3 * 4 for r in rows), rows
+
+
+def test_classifier_errors_lists_every_wrong_frame(inputs):
+    """A one-epoch tiny classifier on one test episode: the count it prints matches its
+    list, each line naming the kind of error, the measure and P."""
+    out = _bench("classifier_errors.py", inputs / "clf.pt", inputs / "test.h5").splitlines()
+    n = int(out[0].split()[0])
+    assert out[0].endswith(")") and "errors in 100 frames" in out[0]
+    assert len(out) == 1 + n
+    assert all(("false positive" in line or "false negative" in line) and " P " in line
+               for line in out[1:])
