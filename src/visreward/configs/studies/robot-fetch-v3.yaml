@@ -20,13 +20,12 @@
 # the oracle's sparse and dense rewards, and the three controls: `constant`, `bc-only` (the
 # cloned actor, no RL step) and `no-demo-batch` (visual-sparse's recipe without the
 # demonstration rows in its batch and without the BC term). Seeds 7-9: the screening used
-# 0-2, the v2 studies 4-6. Run in parts of at most about 2 hours of the 2 cores, each a
-# subset of this grid (finished runs are kept by the next part):
-#   part 1: --override 'rewards=[visual-sparse]' --override 'controls=[constant, bc-only]'
-#   part 2: the rest (this file as it is)
-# The unfiltered BC term's `constant` arm, the strongest cloning measured, is a separate
-# study (its recipe differs): --override 'overrides={}' --override 'rewards=[visual-sparse]'
-# --override 'controls=[constant]' --out studies/robot-fetch-v3-unfiltered.
+# 0-2, the v2 studies 4-6. The whole grid runs in about 25 minutes on the 2 cores (demos
+# and classifier 2.3 min, 18 runs of 5000 steps, 3 bc-only evaluations).
+# The unfiltered BC term's arms (its `constant` is the strongest cloning measured) are a
+# separate study, since their recipe differs: --override 'overrides={}'
+# --override 'rewards=[visual-sparse]' --override 'controls=[constant]'
+# --override control_rewards=null --out studies/robot-fetch-v3-unfiltered
 name: robot-fetch-v3
 tasks: [fetch-reach-close]
 algorithms: [sac]
