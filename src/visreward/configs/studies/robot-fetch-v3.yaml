@@ -1,5 +1,5 @@
 # The robot study's Fetch part rebuilt around the controls (issue 32). The regime: the
-# learner gets 7 expert demonstrations, the fewest of the screening's counts at which the
+# learner gets 7 expert demonstrations, the most of the screening's counts at which the
 # cloned actor alone (`bc-only`) stays under 50% (3: 1%, 5: 9%, 7: 33%, the paper's 10:
 # 88%); the classifier trains on the paper's 10 expert episodes and 10 random, 10 wander,
 # 10 slow-expert and 40 noisy-expert ones. The recipe: the packaged `fetch-reach+demos@sbx`
