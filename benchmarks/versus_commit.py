@@ -11,7 +11,9 @@ installed package (``PYTHONPATH``), with this checkout's environment: the benchm
 the code, not the libraries. Each run is ``visreward train``'s whole command (set-up,
 behaviour cloning, JAX's compile, the learning curve's episodes), and its figure is the
 ``steps_per_s`` its ``train.json`` records. Prints each run's figure, the median per side and
-the ratio of this checkout to the base.
+the ratio of this checkout to the base. Where the recipe's classifier is another
+architecture at the base commit (one its code cannot load), ``--base-classifier`` gives that
+side its own checkpoint, trained on the same demonstrations.
 """
 
 from __future__ import annotations
@@ -78,6 +80,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--base", default="bba8988", help="the commit to compare with")
     p.add_argument("--recipe", choices=sorted(RECIPES), default="fetch-demos")
     p.add_argument("--classifier", default=None, help="visual rewards' checkpoint")
+    p.add_argument("--base-classifier", default=None,
+                   help="the base side's checkpoint, where its recipe trains another "
+                        "architecture (default: --classifier for both sides)")
     p.add_argument("--demos", default=None, help="demonstrations (HDF5) for the recipe")
     p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--eval-every", type=int, default=1000)
@@ -92,17 +97,20 @@ def main(argv: list[str] | None = None) -> int:
     if "visual-sparse" in args and not a.classifier:
         p.error(f"recipe {a.recipe!r} needs --classifier")
     args += ["--demos", a.demos] if a.demos else []
-    args += ["--classifier", a.classifier] if a.classifier else []
+    clf = {a.base: a.base_classifier or a.classifier, "this checkout": a.classifier}
     sides: dict[str, list[float]] = {a.base: [], "this checkout": []}
     with tempfile.TemporaryDirectory() as tmp:
         base_src = export_src(a.base, Path(tmp) / "base")
         for r in range(a.repeat):
             for name, src in ((a.base, base_src), ("this checkout", None)):
                 out = Path(tmp) / f"{name.replace(' ', '-')}-{r}"
-                sides[name] += train_pair(src, args, out, a.runs)
+                side_args = args + (["--classifier", clf[name]] if clf[name] else [])
+                sides[name] += train_pair(src, side_args, out, a.runs)
                 print(f"{name} round {r}: steps/s {sides[name][-a.runs:]}", flush=True)
     med = {k: statistics.median(v) for k, v in sides.items()}
     print(f"{a.recipe}: {a.runs} runs at once, {a.steps} steps each, {a.repeat} round(s)")
+    if a.base_classifier:
+        print(f"classifier: {a.base} {a.base_classifier}, this checkout {a.classifier}")
     print("| side | steps/s per run (each run) | median |")
     print("|---|---|---|")
     for k, v in sides.items():

@@ -9,9 +9,16 @@ import sys
 import time
 import zipfile
 
+import numpy as np
 import pytest
 
-from visreward.agents.checkpoints import KEEP, checkpoints, load_latest, save_checkpoint
+from visreward.agents.checkpoints import (
+    KEEP,
+    checkpoints,
+    load_buffer,
+    load_latest,
+    save_checkpoint,
+)
 from visreward.agents.train import train_run
 from visreward.errors import CheckpointMismatch
 from visreward.locks import FolderLock, LockedError
@@ -39,6 +46,31 @@ def test_last_two_checkpoints_are_kept_as_units(tmp_path):
         # transition, so a periodic checkpoint holds one less than the final one
         assert state["buffer_size"] == (r.step if r.step == 300 else r.step - 1)
     assert not [p for p in (out / "checkpoints").iterdir() if ".tmp" in p.name]
+
+
+def test_the_buffer_is_saved_as_its_filled_rows_and_loads_whole(tmp_path):
+    """A checkpoint pickles the rows the buffer has filled, not its empty slots; loaded, the
+    buffer equals the one saved, at its full capacity, and the model's own is untouched."""
+    from stable_baselines3 import SAC
+
+    from visreward.agents.spec import env_factory
+
+    model = SAC("MlpPolicy", env_factory(tiny_spec("sac"))(), buffer_size=5000,
+                learning_starts=10_000, seed=0)
+    model.learn(120)
+    rb = model.replay_buffer
+    before = {k: getattr(rb, k).copy() for k in ("observations", "actions", "rewards")}
+    ckpt = save_checkpoint(model, tmp_path / "ck")
+    assert all(getattr(rb, k).shape[0] == 5000 for k in before)  # restored after the save
+    with (ckpt / "replay_buffer.pkl").open("rb") as f:
+        saved = pickle.load(f)
+    assert saved.observations.shape[0] == rb.pos == 120 and saved.buffer_size == 5000
+    other = SAC("MlpPolicy", env_factory(tiny_spec("sac"))(), buffer_size=5000, seed=1)
+    load_buffer(other, ckpt / "replay_buffer.pkl")
+    got = other.replay_buffer
+    assert got.pos == 120 and not got.full
+    for k, arr in before.items():
+        assert getattr(got, k).shape == arr.shape and np.array_equal(getattr(got, k), arr)
 
 
 def test_damaged_checkpoint_falls_back_to_the_older_one(tmp_path):

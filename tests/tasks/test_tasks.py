@@ -226,6 +226,28 @@ def test_fetch_goals_are_reachable_and_seeded():
     raw.close()
 
 
+def test_fetch_observations_equal_the_librarys_with_joints_indexed():
+    """Fetch's env reads its robot joints at addresses looked up once (JointIndexedUtils):
+    its observations equal gymnasium-robotics' own, bit for bit, step for step."""
+    from visreward.tasks.builtin import JointIndexedUtils, ReachableGoal
+
+    env = get_task("fetch-reach").make_env(render=False)
+    assert isinstance(env.unwrapped._utils, JointIndexedUtils) and env.unwrapped._utils.indexed
+    raw = ReachableGoal(gym.make("FetchReach-v4"))  # the library's utils, the same goals
+    rng = np.random.default_rng(0)
+    for seed in (0, 1):
+        pairs = [(env.reset(seed=seed)[0], raw.reset(seed=seed)[0])]
+        for _ in range(60):
+            act = rng.uniform(-1, 1, 4).astype(np.float32)
+            pairs.append((env.step(act)[0], raw.step(act)[0]))
+        for ours, theirs in pairs:
+            for key in theirs:
+                assert ours[key].dtype == theirs[key].dtype
+                np.testing.assert_array_equal(ours[key], theirs[key])
+    env.close()
+    raw.close()
+
+
 def test_fetch_xray_draws_the_target_through_the_arm():
     import dataclasses
 

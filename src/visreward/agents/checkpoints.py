@@ -4,7 +4,7 @@ Layout of a run's ``checkpoints/`` folder::
 
     step-000010000/    one checkpoint: the step count is its name
         model.zip          the SB3 model
-        replay_buffer.pkl  off-policy runs
+        replay_buffer.pkl  off-policy runs (the rows it has filled; see save_checkpoint)
         classifier.pt, refine_state.npz   refining runs (visreward.refine)
         state.json         step, wall time, size and SHA-256 of each file above
     step-000020000/    the newest; the last KEEP checkpoints are kept
@@ -30,10 +30,13 @@ import pickle
 import shutil
 import time
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from visreward.errors import CheckpointError, CheckpointMismatch
 from visreward.io import atomic_dir, file_sha256, fsync_path, read_json
@@ -48,6 +51,42 @@ DAMAGE: tuple[type[Exception], ...] = (ValueError, OSError, EOFError, KeyError,
 (``ValueError``), unreadable or truncated files, bad pickles and zips (SB3's model and
 buffer, the refinement's ``.npz``), a bad classifier file. Anything else a ``load`` raises
 (a bug, a :class:`CheckpointMismatch`) is not taken for damage."""
+
+
+BUFFER_ROWS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
+"""SB3 ``ReplayBuffer`` arrays of one row per slot (``buffer_size`` rows, zeros until filled)."""
+
+
+@contextmanager
+def filled_rows_only(rb: Any) -> Iterator[None]:
+    """While it is saved: ``rb``'s row arrays cut to the rows it has filled (views, nothing
+    copied), so that a 5000-step run's pickle holds 5000 rows, not SB3's million slots
+    (284 MB for Fetch's recipe); restored after. :func:`load_buffer` grows them back."""
+    n = rb.buffer_size if rb.full else rb.pos
+    whole = {name: arr for name in BUFFER_ROWS
+             if isinstance(arr := getattr(rb, name, None), np.ndarray)
+             and arr.shape[0] == rb.buffer_size > n}
+    for name, arr in whole.items():
+        setattr(rb, name, arr[:n])
+    try:
+        yield
+    finally:
+        for name, arr in whole.items():
+            setattr(rb, name, arr)
+
+
+def load_buffer(model: Any, path: Path) -> None:
+    """``model.load_replay_buffer(path)``, its row arrays grown back to ``buffer_size`` with
+    zero rows past the filled ones, as SB3 allocates them: the buffer is the one saved
+    (a pickle of whole arrays, as older checkpoints hold, loads unchanged)."""
+    model.load_replay_buffer(path)
+    rb = model.replay_buffer
+    for name in BUFFER_ROWS:
+        arr = getattr(rb, name, None)
+        if isinstance(arr, np.ndarray) and arr.shape[0] < rb.buffer_size:
+            grown = np.zeros((rb.buffer_size, *arr.shape[1:]), dtype=arr.dtype)
+            grown[: arr.shape[0]] = arr
+            setattr(rb, name, grown)
 
 
 def step_dir(folder: Path, step: int) -> Path:
@@ -69,7 +108,8 @@ def save_checkpoint(model: Any, folder: Path, extra: dict[str, Any] | None = Non
         model.save(tmp / "model.zip")
         rb = getattr(model, "replay_buffer", None)
         if rb is not None:
-            model.save_replay_buffer(tmp / "replay_buffer.pkl")
+            with filled_rows_only(rb):
+                model.save_replay_buffer(tmp / "replay_buffer.pkl")
         if write_files is not None:
             write_files(tmp)
         files = {

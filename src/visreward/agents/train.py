@@ -44,7 +44,12 @@ from visreward.agents.callbacks import (
     time_to_skill,
     truncate_csv,
 )
-from visreward.agents.checkpoints import CheckpointRef, load_latest, save_checkpoint
+from visreward.agents.checkpoints import (
+    CheckpointRef,
+    load_buffer,
+    load_latest,
+    save_checkpoint,
+)
 from visreward.agents.demo_buffer import attach_demos, buffer_kwargs, check_demo_batch
 from visreward.agents.engines import get_engine
 from visreward.agents.health import health_summary
@@ -243,7 +248,7 @@ def _model(spec: RunSpec, out: Path, params: dict[str, Any], venv: Any, resume: 
     def load(ref: CheckpointRef) -> Any:
         m = cls.load(ref.model, env=venv, device=torch_device())
         if isinstance(m, OffPolicyAlgorithm) and ref.buffer.exists():
-            m.load_replay_buffer(ref.buffer)
+            load_buffer(m, ref.buffer)
         if learner_demos is not None and not getattr(m.replay_buffer, "demo_size", 0):
             raise CheckpointMismatch("its replay buffer holds no demonstration transitions")
         if refiner is not None:  # its classifier version and stored embeddings

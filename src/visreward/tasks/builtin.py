@@ -93,14 +93,45 @@ class ReachableGoal(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructor
         raise RuntimeError(f"no goal at z >= {self.min_z} in {self.max_draws} draws")
 
 
+class JointIndexedUtils:
+    """gymnasium-robotics' ``mujoco_utils`` for one Fetch env, with ``robot_get_obs``
+    reading the robot's joints at addresses looked up once, not by name twice per joint on
+    every step (15 joints: about 0.3 ms, a fifth of a Fetch step). The same arrays: every
+    robot joint of Fetch is a hinge or a slide (one qpos and one qvel entry), and the
+    original's array of one-entry copies, squeezed, is those entries copied in order. Any
+    other call, or other joint names, goes to the original."""
+
+    def __init__(self, utils: Any, model: Any, joint_names: Any) -> None:
+        import mujoco
+
+        self._utils, self._joint_names = utils, joint_names
+        ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)
+               for n in joint_names if n.startswith("robot")]
+        one_entry = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
+        self.indexed = bool(ids) and all(i >= 0 and model.jnt_type[i] in one_entry
+                                         for i in ids)
+        self._qpos = np.asarray([model.jnt_qposadr[i] for i in ids], dtype=np.intp)
+        self._qvel = np.asarray([model.jnt_dofadr[i] for i in ids], dtype=np.intp)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._utils, name)
+
+    def robot_get_obs(self, model: Any, data: Any, joint_names: Any) -> tuple[Any, Any]:
+        if not self.indexed or joint_names is not self._joint_names or data.qpos is None:
+            return self._utils.robot_get_obs(model, data, joint_names)
+        return np.squeeze(data.qpos[self._qpos]), np.squeeze(data.qvel[self._qvel])
+
+
 def _fetch_setup(env: gym.Env) -> gym.Env:
     import mujoco
 
-    model: Any = env.unwrapped.model  # type: ignore[attr-defined]
+    fetch: Any = env.unwrapped
+    model = fetch.model
     for name in _FETCH_OFFSCREEN_BODIES:
         bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
         if bid >= 0:
             model.geom_group[model.geom_bodyid == bid] = HIDDEN_GEOM_GROUP
+    fetch._utils = JointIndexedUtils(fetch._utils, model, fetch._model_names.joint_names)
     return ReachableGoal(env)
 
 

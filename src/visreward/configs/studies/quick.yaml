@@ -27,3 +27,9 @@ workers: 2
 # 1.71 visual-dense), at equal success (Pendulum SAC 15k steps, 100 test episodes: 100% on
 # both engines).
 engine: sbx
+# SAC's networks [64, 64] instead of the library's [256, 256] (issue 34): Pendulum's 3-number
+# observation needs no more, and the update, most of a Pendulum run's step, costs about a
+# tenth. Chosen on seeds 0-2 (2026-12-23, docs/results/quick-study.md): 100% success with all
+# four rewards on every seed, as before; each oracle run about 1 min instead of 2.8.
+overrides:
+  sac: {policy_kwargs: {net_arch: [64, 64]}}
