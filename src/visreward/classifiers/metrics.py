@@ -22,7 +22,6 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from sklearn import metrics as skm
 
 if TYPE_CHECKING:
     from visreward.classifiers.api import SuccessClassifier
@@ -55,6 +54,8 @@ def expected_calibration_error(y_true: np.ndarray, prob: np.ndarray, n_bins: int
 def classification_metrics(y_true: np.ndarray, prob: np.ndarray,
                            threshold: float = 0.5) -> dict[str, float]:
     """All metrics of the module docstring for labels (N,) bool and probabilities (N,)."""
+    from sklearn import metrics as skm  # here: ~1.5 s of imports no training run needs
+
     y = np.asarray(y_true).astype(bool).ravel()
     p = np.asarray(prob, dtype=np.float64).ravel()
     if y.shape != p.shape:

@@ -20,7 +20,6 @@ from typing import Any
 import gymnasium as gym
 import mujoco
 import numpy as np
-from scipy.optimize import least_squares
 
 
 class _ExpertBase:
@@ -366,6 +365,8 @@ class PusherExpert(_ExpertBase):
                 self.W_FLAT * jx[2][None], self.W_FLAT * jy[2][None],
                 self.W_REG * np.eye(7),
             ])
+
+        from scipy.optimize import least_squares  # here: scipy's import only where it is used
 
         start = np.clip(q0, self._low + 1e-7, self._high - 1e-7)
         sol = least_squares(fun, start, jac=jac, bounds=(self._low, self._high), method="trf",
