@@ -61,6 +61,33 @@ def test_sbx_run_resumes_from_its_checkpoint_and_buffer(tmp_path):
     assert steps == [0, 100, 200, 300]
 
 
+def test_sbx_sac_draws_each_action_in_one_call_with_sbxs_keys_and_values():
+    """SBX's SAC here samples its action and its next noise key in one jitted call
+    (visreward.agents.sbx_sac): the same keys and, bit for bit, the same actions as SBX's
+    own policy (``reset_noise`` then ``sample_action``)."""
+    from sbx.common.policies import BaseJaxPolicy
+
+    from visreward.agents.sbx_sac import SACPolicy
+
+    venv = make_vec_env(sbx_spec("sac"), 1, None)
+    model = build_model("sac", venv, hyperparams("sac", "pendulum"), 0, engine="sbx")
+    pol = model.policy
+    assert type(pol) is SACPolicy
+    obs = np.random.default_rng(0).normal(size=(20, 1, 3)).astype(np.float32)
+    key = pol.key
+    ours = [np.asarray(pol._predict(o)) for o in obs]
+    ours_key = pol.key
+    pol.key = key
+    theirs = []
+    for o in obs:  # what SBX's SACPolicy._predict does
+        pol.reset_noise()
+        theirs.append(np.asarray(BaseJaxPolicy.sample_action(pol.actor_state, o, pol.noise_key)))
+    assert np.array_equal(np.asarray(ours_key), np.asarray(pol.key))
+    assert all(np.array_equal(a, b) for a, b in zip(ours, theirs, strict=True))
+    assert len({a.tobytes() for a in ours}) == len(ours)  # a fresh draw every step
+    venv.close()
+
+
 def test_action_noise_is_built_once_for_both_engines():
     from stable_baselines3.common.noise import NormalActionNoise
 

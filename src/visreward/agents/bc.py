@@ -36,7 +36,9 @@ import flax
 import jax
 import jax.numpy as jnp
 import numpy as np
-from sbx import SAC, TD3
+from sbx import TD3
+
+from visreward.agents.sbx_sac import SAC
 
 
 def bc_weight_at(weight: float, decay_steps: int, step: int) -> float:

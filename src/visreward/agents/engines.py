@@ -53,6 +53,8 @@ class Engine:
         renames: ``{visreward key: engine key}`` for hyperparameters it names differently.
         unsupported: ``{"off_policy"|"on_policy": {key: default}}``: keys the engine does not
             implement for that kind of algorithm; a value other than the default is refused.
+        classes: ``{algorithm: "module:Class"}``: visreward's subclass to use instead of the
+            module's own (SBX's SAC: :mod:`visreward.agents.sbx_sac`).
     """
 
     name: str
@@ -60,6 +62,7 @@ class Engine:
     install: str
     renames: dict[str, str] = field(default_factory=dict)
     unsupported: dict[str, dict[str, Any]] = field(default_factory=dict)
+    classes: dict[str, str] = field(default_factory=dict)
 
     def algo_class(self, algo: str) -> Any:
         """The engine's class of registered algorithm ``algo`` (``sac`` -> ``SAC``)."""
@@ -73,6 +76,9 @@ class Engine:
             ) from None
         if self.name == "sbx":
             enable_jax_compile_cache()
+        if algo in self.classes:
+            module, name = self.classes[algo].split(":")
+            return getattr(importlib.import_module(module), name)
         return getattr(mod, algo.upper())
 
     def translate(self, algo: str, params: dict[str, Any]) -> dict[str, Any]:
@@ -158,6 +164,7 @@ ENGINES.register(
             # SBX's SAC/TD3/DDPG take these but do not use them (gSDE is not implemented)
             "off_policy": {"use_sde": False, "sde_sample_freq": -1, "use_sde_at_warmup": False},
         },
+        classes={"sac": "visreward.agents.sbx_sac:SAC"},
     ),
 )
 DEFAULT_ENGINE = "sb3"
