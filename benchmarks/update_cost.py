@@ -4,12 +4,13 @@ demonstration rows of the batch and the BC term, timed side by side in one run.
 
     .venv/bin/python benchmarks/update_cost.py --task fetch-reach --repeat 5
 
-Each variant is the task's packaged entry (Fetch: [400, 300], batch 512, two gradient steps
-per call) plus one change at a time; its buffer holds ``--fill`` random transitions and, for
-the demonstration variants, the same number of random demonstration rows. The variants are
-timed in turn, ``--calls`` train calls each after a warm-up call (JAX's compile), repeated
-``--repeat`` times; prints the median ms per train call and per environment step (the
-entry's ``train_freq``) and the ratio to the plain variant.
+Each variant is the task's packaged entry (Fetch: [256, 256] at batch 256 since session 24,
+[400, 300] at 512 before; two gradient steps per call) plus one change at a time; its
+buffer holds ``--fill`` random transitions and, for the demonstration variants, the same
+number of random demonstration rows. The variants are timed in turn, ``--calls`` train
+calls each after a warm-up call (JAX's compile), repeated ``--repeat`` times; prints the
+median ms per train call and per environment step (the entry's ``train_freq``) and the
+ratio to the plain variant.
 """
 
 from __future__ import annotations

@@ -45,13 +45,19 @@ fetch-reach:
   #     --eval-every 2000 --engine sbx --workers 2 --startup-trials 4 --no-packaged-first
   #     --out tunes/fetch-sac
   #   visreward tune --validate tunes/fetch-sac --seeds 1,2,3 --workers 2
+  # Session 24 (issue 34) made its networks [256, 256] and its batch 256 (the tuning's
+  # [400, 300] at 512 cost three times the arithmetic per update; the demonstration
+  # recipe's networks): at 20k steps, the oracle's dense reward, 100 test episodes, seeds
+  # 0-2: 88 / 98 / 99% (mean 95.0%) against 98% for [400, 300] at 512 on seed 0 and the
+  # tuning's 99 / 69% on seeds 1, 2 (experiments/speed/fetch-oracle-256.yaml,
+  # docs/results/speed.md).
   learning_rate: 0.000322209573397608
-  batch_size: 512
+  batch_size: 256
   gamma: 0.9
   tau: 0.05
   train_freq: 2
   gradient_steps: 2
-  policy_kwargs: {net_arch: [400, 300]}
+  policy_kwargs: {net_arch: [256, 256]}
   reward_scale: 10
 # Runs that learn from demonstrations (demo_ratio > 0; visreward.agents.demo_buffer) add
 # these entries on top of the task's (agents.algos.hyperparams). Chosen by the A/B runs of
