@@ -69,6 +69,36 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             item.add_marker(pytest.mark.xdist_group("ray"))
 
 
+def cli_in_process(args: list[str], cwd: Path | None = None) -> tuple[int, str, str]:
+    """``visreward ARGS`` through :func:`visreward.cli.main` in this process (from ``cwd``):
+    ``(exit code, stdout, stderr)``, with the environment, the working folder and torch's
+    thread count put back afterwards. A subprocess would prove nothing more where the test
+    is of what the command does, and each would pay the imports again (~3 s)."""
+    import contextlib
+    import io
+
+    import torch
+
+    from visreward.cli import main
+
+    env, threads, here = dict(os.environ), torch.get_num_threads(), Path.cwd()
+    out, err = io.StringIO(), io.StringIO()
+    try:
+        if cwd is not None:
+            os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(args)
+            except SystemExit as exc:  # argparse's errors
+                code = exc.code if isinstance(exc.code, int) else 2
+    finally:
+        os.chdir(here)
+        os.environ.clear()
+        os.environ.update(env)
+        torch.set_num_threads(threads)
+    return code, out.getvalue(), err.getvalue()
+
+
 def sh(command: str, env: dict[str, str], timeout: float = 300) -> str:
     out = subprocess.run(command, shell=True, cwd=ROOT, env=env, capture_output=True,
                          text=True, timeout=timeout)

@@ -27,6 +27,8 @@ from typing import Any
 
 import pytest
 
+from tests.conftest import cli_in_process
+
 # the second tier of scripts/test.sh; one xdist worker runs the commands, in order
 pytestmark = [pytest.mark.e2e, pytest.mark.xdist_group("readme")]
 
@@ -285,30 +287,8 @@ def test_parser_and_rewriting(tmp_path: Path) -> None:
 
 
 def _in_process(args: list[str], cwd: Path) -> tuple[int, str, str]:
-    """``visreward ARGS`` through :func:`visreward.cli.main` in this process, from ``cwd``,
-    with the environment and torch's thread count put back afterwards."""
-    import contextlib
-    import io
-
-    import torch
-
-    from visreward.cli import main
-
-    env, threads, here = dict(os.environ), torch.get_num_threads(), Path.cwd()
-    out, err = io.StringIO(), io.StringIO()
-    try:
-        os.chdir(cwd)
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            try:
-                code = main(args)
-            except SystemExit as exc:  # argparse's errors
-                code = exc.code if isinstance(exc.code, int) else 2
-    finally:
-        os.chdir(here)
-        os.environ.clear()
-        os.environ.update(env)
-        torch.set_num_threads(threads)
-    return code, out.getvalue(), err.getvalue()
+    """``visreward ARGS`` through :func:`visreward.cli.main` in this process, from ``cwd``."""
+    return cli_in_process(args, cwd)
 
 
 def _subprocess(args: list[str], cwd: Path) -> tuple[int, str, str]:

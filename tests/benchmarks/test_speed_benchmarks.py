@@ -54,6 +54,13 @@ def test_update_cost_times_the_variants_side_by_side(capsys):
     assert "| plain |" in text and "| recipe (all three) |" in text and "| 1.00 |" in text
 
 
+def test_fetch_step_times_both_lookups_and_finds_the_same_observations(capsys):
+    assert _load("fetch_step").main(["--steps", "40", "--rounds", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "| indexed |" in out and "| by name |" in out
+    assert "the same observations: True" in out
+
+
 def test_versus_commit_trains_both_sides_and_prints_the_ratio(capsys):
     """The base side is the committed tree exported from git (HEAD here), the other this
     checkout; both train for real and the ratio of their steps/s is printed."""

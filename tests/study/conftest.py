@@ -1,9 +1,9 @@
-import os
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+
+from tests.conftest import cli_in_process
 
 TINY_OVERRIDES = [
     "engine=sb3",  # tiny runs on SB3: no JAX import or compile per run (quick.yaml says sbx)
@@ -16,10 +16,12 @@ TINY_OVERRIDES = [
 ]
 
 
-def cli(*args: str, timeout: float = 600, **kw) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    return subprocess.run([sys.executable, "-m", "visreward.cli", *args], capture_output=True,
-                          text=True, timeout=timeout, env=env, **kw)
+def cli(*args: str) -> subprocess.CompletedProcess[str]:
+    """``visreward ARGS`` in this process (:func:`tests.conftest.cli_in_process`), as a
+    finished process's record. A test of what a subprocess alone shows (a kill, a lock held
+    by another process, imports) starts its own."""
+    code, out, err = cli_in_process(list(args))
+    return subprocess.CompletedProcess(["visreward", *args], code, out, err)
 
 
 @pytest.fixture
