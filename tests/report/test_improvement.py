@@ -3,6 +3,7 @@ the cell or a note says why a figure is missing, and an unexpected error is not 
 
 import json
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -107,3 +108,22 @@ def test_an_unexpected_error_in_the_estimates_is_not_hidden(tmp_path, monkeypatc
     monkeypatch.setattr(report, name, broken)
     with pytest.raises(RuntimeError, match="a bug in the estimate"):
         write_report(tmp_path)
+
+
+def test_iqm_and_improvement_equal_rliables_own_bit_for_bit():
+    """The report's IQM and probability of improvement (visreward.report.stats) are
+    rliable's, computed without scipy's per-call overhead: the same floats, ties included."""
+    from rliable import metrics
+
+    from visreward.report.stats import iqm, probability_of_improvement
+
+    rng = np.random.default_rng(0)
+    for i in range(300):
+        n, m, tasks = (int(v) for v in rng.integers(1, 9, 3))
+        if i % 2:  # success rates on a coarse grid: many ties, some equal columns
+            x, y = rng.integers(0, 4, (n, tasks)) / 3, rng.integers(0, 4, (m, tasks)) / 3
+        else:
+            x, y = rng.random((n, tasks)), rng.random((m, tasks))
+        assert probability_of_improvement(x, y) == metrics.probability_of_improvement(x, y)
+        assert probability_of_improvement(x, x) == metrics.probability_of_improvement(x, x)
+        assert iqm(x)[0] == metrics.aggregate_iqm(x)

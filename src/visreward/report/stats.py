@@ -67,11 +67,39 @@ def reward_tests(df: pd.DataFrame) -> list[dict[str, Any]]:
     return out
 
 
+def iqm(scores: np.ndarray) -> np.ndarray:
+    """rliable's ``aggregate_iqm`` (scipy's ``trim_mean(scores, 0.25, axis=None)``) as one
+    entry, computed as scipy does (the same partition, then the mean of the middle half: the
+    same float, tested) without scipy's argument handling on each of the bootstrap's
+    thousands of calls."""
+    a = np.asarray(scores, dtype=float).ravel()
+    low = int(0.25 * a.size)
+    part = np.partition(a, (low, a.size - low - 1))
+    return np.array([np.mean(part[low:a.size - low])])
+
+
+def probability_of_improvement(scores_x: np.ndarray, scores_y: np.ndarray) -> float:
+    """rliable's ``probability_of_improvement``: per task (column), the share of pairs of
+    runs where X beats Y, ties counting half (its Mann-Whitney U over n_x n_y), or 0.5 where
+    the two columns are equal; averaged over the tasks. Counted pair by pair instead of
+    through scipy's ``mannwhitneyu`` (ranks with ties averaged give the same U, exactly:
+    tested), about 100 times faster inside the bootstrap."""
+    probs = []
+    for task in range(scores_x.shape[1]):
+        x, y = scores_x[:, task], scores_y[:, task]
+        if np.array_equal(x, y):
+            probs.append(0.5)
+            continue
+        wins = np.count_nonzero(x[:, None] > y[None, :])
+        ties = np.count_nonzero(x[:, None] == y[None, :])
+        probs.append((wins + 0.5 * ties) / (len(x) * len(y)))
+    return float(np.mean(probs))
+
+
 def rliable_estimates(df: pd.DataFrame, reps: int = 2000, seed: int = 0) -> dict[str, Any]:
     """IQM of success rate per reward with stratified-bootstrap 95% CIs, and probabilities
     of improvement, via rliable. Score matrices are (runs = algorithm x seed, tasks)."""
     from rliable import library as rly
-    from rliable import metrics
 
     tasks = sorted(set(df.task))
     scores: dict[str, np.ndarray] = {}
@@ -83,10 +111,8 @@ def rliable_estimates(df: pd.DataFrame, reps: int = 2000, seed: int = 0) -> dict
     if not scores:
         return {}
     np.random.seed(seed)
-    iqm = {k: v for k, v in scores.items() if v.shape[0] >= 1}
-    point, ci = rly.get_interval_estimates(
-        iqm, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps
-    )
+    scored = {k: v for k, v in scores.items() if v.shape[0] >= 1}
+    point, ci = rly.get_interval_estimates(scored, iqm, reps=reps)
     out: dict[str, Any] = {
         "iqm": {
             k: {
@@ -104,7 +130,7 @@ def rliable_estimates(df: pd.DataFrame, reps: int = 2000, seed: int = 0) -> dict
         if a in scores and b in scores and scores[a].shape == scores[b].shape:
             pairs = {f"{a},{b}": (scores[a], scores[b])}
             p, c = rly.get_interval_estimates(
-                pairs, metrics.probability_of_improvement, reps=min(reps, 1000)
+                pairs, probability_of_improvement, reps=min(reps, 1000)
             )
             k = f"{a},{b}"
             poi[f"P({a} > {b})"] = {
@@ -122,7 +148,6 @@ def improvement(df: pd.DataFrame, column: str, a_value: Any, b_value: Any, keys:
     ``b_value`` in success (stratified bootstrap 95% CI), paired on ``keys``, one task
     column per task; ``None`` without a full pair on every task."""
     from rliable import library as rly
-    from rliable import metrics
 
     mats = []
     for m in (a_value, b_value):
@@ -140,7 +165,7 @@ def improvement(df: pd.DataFrame, column: str, a_value: Any, b_value: Any, keys:
         return None
     np.random.seed(seed)
     pairs = {"x": (a.to_numpy(float), b.to_numpy(float))}
-    p, c = rly.get_interval_estimates(pairs, metrics.probability_of_improvement, reps=reps)
+    p, c = rly.get_interval_estimates(pairs, probability_of_improvement, reps=reps)
     return {"point": float(np.ravel(p["x"])[0]), "ci_low": float(np.ravel(c["x"][0])[0]),
             "ci_high": float(np.ravel(c["x"][1])[0]), "runs": len(a),
             "tasks": len(tasks)}
