@@ -126,3 +126,13 @@ def test_classifier_errors_lists_every_wrong_frame(inputs):
     assert len(out) == 1 + n
     assert all(("false positive" in line or "false negative" in line) and " P " in line
                for line in out[1:])
+
+
+def test_pusher_critic_scores_the_demonstrations_at_every_curve_point(inputs, tmp_path):
+    out = _bench("pusher_critic.py", "--task", "pendulum", "--demos", inputs / "train.h5",
+                 "--steps", 200, "--every", 100, "--clone-steps", 20, "--out", tmp_path / "r")
+    assert "| step | success | final D_P [m] | Q(s, a_demo) | Q(s, pi(s)) |" in out
+    assert [line.split("|")[1].strip() for line in out.splitlines()
+            if line.startswith("| ") and line.split("|")[1].strip().isdigit()] == \
+        ["0", "100", "200"]
+
