@@ -114,6 +114,8 @@ class JointIndexedUtils:
         self._qvel = np.asarray([model.jnt_dofadr[i] for i in ids], dtype=np.intp)
 
     def __getattr__(self, name: str) -> Any:
+        if name == "_utils":  # not set yet (copy, unpickling): no delegation to recurse on
+            raise AttributeError(name)
         return getattr(self._utils, name)
 
     def robot_get_obs(self, model: Any, data: Any, joint_names: Any) -> tuple[Any, Any]:
