@@ -286,11 +286,6 @@ def test_parser_and_rewriting(tmp_path: Path) -> None:
         "tune", "--episodes", "1", "--validate", "T", "--seeds", "1", "--workers", "2"]
 
 
-def _in_process(args: list[str], cwd: Path) -> tuple[int, str, str]:
-    """``visreward ARGS`` through :func:`visreward.cli.main` in this process, from ``cwd``."""
-    return cli_in_process(args, cwd)
-
-
 def _subprocess(args: list[str], cwd: Path) -> tuple[int, str, str]:
     """``visreward ARGS`` through the installed entry point, as a user types it."""
     exe = Path(sys.executable).parent / "visreward"
@@ -315,7 +310,7 @@ def test_readme_command(i: int, workdir: Path) -> None:
     readme_cmd = "visreward " + shlex.join(COMMANDS[i])
     args = tiny(COMMANDS[i], workdir)
     t0 = time.perf_counter()
-    code, stdout, stderr = (_subprocess if i == 0 else _in_process)(args, workdir)
+    code, stdout, stderr = (_subprocess if i == 0 else cli_in_process)(args, workdir)
     print(f"{readme_cmd}\nran as: visreward {shlex.join(args)}\n"
           f"rc {code} in {time.perf_counter() - t0:.1f} s")
     if code != 0:
