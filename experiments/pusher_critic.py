@@ -12,6 +12,10 @@ demonstration's is higher (what the Q-filter keeps), and the actions' distance.
 
     .venv/bin/python experiments/pusher_critic.py --demos D.h5 --steps 4000 --every 500 \
         --clone-steps 100000 --out runs/pusher-critic
+
+``--critic-steps N`` fits the critic to the demonstrations for N updates after the cloning
+(``critic_pretrain_steps``); ``--reward sparse`` or ``constant`` trains on the oracle's
+sparse reward or the control's -1 (the dense reward alone is scaled by 10, as in probe 7).
 """
 
 from __future__ import annotations
@@ -53,6 +57,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--every", type=int, default=500)
     p.add_argument("--clone-steps", type=int, default=100000)
     p.add_argument("--no-qfilter", action="store_true", help="the BC term unfiltered")
+    p.add_argument("--critic-steps", type=int, default=0,
+                   help="critic_pretrain_steps: the critic fitted to the demonstrations first")
+    p.add_argument("--reward", default="dense", help="the oracle's dense or sparse reward, "
+                   "or constant (the control)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", required=True)
     a = p.parse_args(argv)
@@ -61,8 +69,11 @@ def main(argv: list[str] | None = None) -> int:
 
     overrides = {"policy_kwargs": {"net_arch": [256, 256], "layer_norm": True},
                  "bc_weight": 5, "bc_qfilter": not a.no_qfilter,
-                 "bc_pretrain_steps": a.clone_steps, "learning_starts": 0, "reward_scale": 10}
-    spec = RunSpec(task=a.task, algo="sac", reward="dense", seed=a.seed, steps=a.steps,
+                 "bc_pretrain_steps": a.clone_steps, "learning_starts": 0,
+                 "reward_scale": 10 if a.reward == "dense" else 1}
+    if a.critic_steps:
+        overrides["critic_pretrain_steps"] = a.critic_steps
+    spec = RunSpec(task=a.task, algo="sac", reward=a.reward, seed=a.seed, steps=a.steps,
                    overrides=overrides, eval_every=a.every, eval_episodes=10,
                    checkpoint_every=a.steps, engine="sbx", demo_ratio=0.5,
                    demo_kinds=["expert"], demos=a.demos)

@@ -405,6 +405,24 @@ def test_bc_pretraining_of_a_td3_actor(demos):
     assert err() < 0.3 * before and stats["last_loss"] < stats["first_loss"]
 
 
+@needs_sbx
+def test_critic_pretraining_fits_the_critic_alone_to_the_demonstrations(demos):
+    """pretrain_critic: the critic's TD loss on the demonstrations falls, its target
+    network follows it, and the actor is left as it was."""
+    import jax
+
+    from visreward.agents.bc import pretrain_critic
+
+    model, err = _bc_model("sac", demos)
+    before, target = err(), model.policy.qf_state.target_params
+    stats = pretrain_critic(model, 300, seed=0)
+    assert stats["steps"] == 300 and stats["last_loss"] < 0.7 * stats["first_loss"]
+    assert err() == before
+    moved = jax.tree_util.tree_map(lambda a, b: float(abs(a - b).max()), target,
+                                   model.policy.qf_state.target_params)
+    assert max(jax.tree_util.tree_leaves(moved)) > 0
+
+
 def _bc_model(algo, demos, **keys):
     """An SBX model of ``algo`` on Pendulum with the demonstrations and 60 steps of online
     data, and its error: the mean squared distance of its deterministic actions on the
@@ -481,6 +499,12 @@ def test_bc_pretraining_clones_the_actor_before_rl(tmp_path, demos):
      "implemented for sac and td3 on engine 'sbx'"),
     pytest.param(["--algo", "sac", "--engine", "sbx", "bc_pretrain_steps=-1"],
                  "bc_pretrain_steps must be an integer >= 0, got -1", marks=needs_sbx),
+    pytest.param(["--algo", "td3", "--demo-ratio", "0.5", "--engine", "sbx",
+                  "critic_pretrain_steps=10"],
+                 "critic_pretrain_steps=10 is implemented for sac on engine 'sbx', not td3",
+                 marks=needs_sbx),
+    pytest.param(["--algo", "sac", "--engine", "sbx", "critic_pretrain_steps=10"],
+                 "critic_pretrain_steps: acts on the demonstration buffer", marks=needs_sbx),
     (["--algo", "sac", "intervene_episodes=5"], "needs demo_ratio > 0"),
     (["--algo", "sac", "--demo-ratio", "0.5", "intervene_episodes=5", "intervene_share=2"],
      "intervene_share must be a number in (0, 1], got 2"),

@@ -31,13 +31,16 @@ ACTION_NOISE: dict[str, Any] = {
 INTERVENE_KEYS = ("intervene_episodes", "intervene_share", "intervene_after")
 """Interventions as in HIL-SERL (:mod:`visreward.agents.interventions`)."""
 _OWN_KEYS = {"n_envs", "vec_env", "action_noise", "action_noise_std", "reward_scale",
-             "bc_weight", "bc_qfilter", "bc_decay_steps", "bc_pretrain_steps", *INTERVENE_KEYS}
+             "bc_weight", "bc_qfilter", "bc_decay_steps", "bc_pretrain_steps",
+             "critic_pretrain_steps", *INTERVENE_KEYS}
 """``reward_scale``: the training rewards are multiplied by it (not the learning curve's
 oracle returns, nor the evaluation's). ``bc_weight`` (> 0) and ``bc_qfilter``: a
 behaviour-cloning term on the demonstration rows of the actor's batch (SAC, TD3 on SBX, with
 ``demo_ratio`` > 0; :mod:`visreward.agents.bc`); ``bc_decay_steps``: its weight falls
 linearly to 0 at that step (0: it stays). ``bc_pretrain_steps``: gradient steps of
 behaviour cloning on the demonstrations before RL (the same engine and algorithm).
+``critic_pretrain_steps``: updates of the critic on the demonstrations alone after that
+(SAC on SBX; :func:`visreward.agents.bc.pretrain_critic`).
 ``intervene_*``: the scripted expert takes over some early episodes
 (:mod:`visreward.agents.interventions`; off-policy runs with ``demo_ratio`` > 0)."""
 BC_KEYS = ("bc_weight", "bc_qfilter", "bc_decay_steps")
@@ -153,6 +156,10 @@ def _check_bc(algo: str, params: dict[str, Any], engine: str, alone: bool = Fals
         raise ConfigError(f"bc_weight, bc_qfilter, bc_decay_steps and bc_pretrain_steps are "
                           f"implemented for "
                           f"{' and '.join(BC_ALGOS)} on engine 'sbx', not {algo} on {engine!r}")
+    c = _count(params, "critic_pretrain_steps")
+    if c and (engine != "sbx" or algo != "sac"):
+        raise ConfigError(f"critic_pretrain_steps={c} is implemented for sac on engine 'sbx', "
+                          f"not {algo} on {engine!r}")
 
 
 def _count(params: dict[str, Any], key: str) -> int:

@@ -25,6 +25,14 @@ the reward, alone). :func:`bc_weight_at` is the schedule.
 before RL starts, minimising the same error |a - a_demo|^2 over whole batches of
 demonstrations (an SBX SAC or TD3 with a demonstration buffer, with or without the BC
 term).
+
+:func:`pretrain_critic` (key ``critic_pretrain_steps``, SAC only, after the cloning) fits
+the critic to the demonstrations before RL: SBX SAC's own critic update and soft target
+update, on batches of demonstration transitions only, bootstrapping from the (cloned)
+actor's next actions. That is policy evaluation of the clone on the demonstrations' states,
+so that the first online updates, and the Q-filter, start from a critic that has learned
+what the demonstrated path is worth (the offline-to-online idea of AWAC and Cal-QL; beyond
+the paper).
 """
 
 from __future__ import annotations
@@ -68,6 +76,44 @@ def clone_actor(model: Any, steps: int, seed: int) -> dict[str, Any]:
     model.policy.actor_state, model.key = state, key
     return {"steps": int(steps), "first_loss": round(float(losses[0]), 6),
             "last_loss": round(float(losses[-1]), 6)}
+
+
+def pretrain_critic(model: Any, steps: int, seed: int) -> dict[str, Any]:
+    """``steps`` updates of an SBX SAC ``model``'s critic (and its target) on
+    ``model.batch_size`` demonstration transitions each, drawn (from ``seed``) with
+    replacement; no termination (the tasks' episodes end by their time limit), discount
+    ``model.gamma``. Returns the first and last batches' critic loss."""
+    rb = model.replay_buffer
+    if not getattr(rb, "demo_size", 0):
+        raise ValueError("critic pretraining needs the replay buffer's demonstrations")
+    idx = np.random.default_rng(seed + 1).integers(0, rb.demo_size, (steps, model.batch_size))
+    data = (jnp.asarray(rb.demo_obs), jnp.asarray(rb.demo_actions),
+            jnp.asarray(rb.demo_next_obs), jnp.asarray(rb.demo_rewards))
+    pol = model.policy
+    qf_state, key, losses = _critic_steps(type(model), float(model.tau), float(model.gamma),
+                                          pol.actor_state, pol.qf_state, model.ent_coef_state,
+                                          data, jnp.asarray(idx), model.key)
+    pol.qf_state, model.key = qf_state, key
+    return {"steps": int(steps), "first_loss": round(float(losses[0]), 6),
+            "last_loss": round(float(losses[-1]), 6)}
+
+
+@partial(jax.jit, static_argnames=["cls"])
+def _critic_steps(cls: Any, tau: float, gamma: float, actor_state: Any, qf_state: Any,
+                  ent_coef_state: Any, data: Any, idx: jax.Array, key: jax.Array) -> Any:
+    obs, act, next_obs, rewards = data
+    zeros = jnp.zeros(idx.shape[1], jnp.float32)
+    discounts = jnp.full(idx.shape[1], gamma, jnp.float32)
+
+    def one(carry: Any, rows: jax.Array) -> Any:
+        qf, key = carry
+        qf, (loss, _), key = cls.update_critic(actor_state, qf, ent_coef_state, obs[rows],
+                                               act[rows], next_obs[rows], rewards[rows],
+                                               zeros, discounts, key)
+        return (cls.soft_update(tau, qf), key), loss
+
+    (qf_state, key), losses = jax.lax.scan(one, (qf_state, key), idx)
+    return qf_state, key, losses
 
 
 def _act(state: Any, params: Any, obs: jax.Array, key: jax.Array) -> jax.Array:

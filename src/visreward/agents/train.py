@@ -13,6 +13,7 @@ A run folder holds::
                        classifiers/step-<N>.pt; queries/: the frames a query run asked about)
     .lock              held while a process trains the run (one writer per run folder)
     bc_pretrain.json   runs whose actor is cloned first: the cloning's losses and seconds
+    critic_pretrain.json  runs whose critic is fitted to the demonstrations first: the same
     train.json         written last: wall time, steps/s, reward-health summary, time to
                        skill (agents.callbacks.time_to_skill: step and wall time from which
                        the curve holds 80% success; the first point at 80% beside it)
@@ -152,7 +153,8 @@ def _check_needs_demos(spec: RunSpec, params: dict[str, Any],
     """The keys that act on the demonstration buffer need one (``demo_ratio`` > 0)."""
     if spec.demo_ratio:
         return
-    used = [k for k in ("bc_weight", "bc_pretrain_steps", "intervene_episodes") if params.get(k)]
+    used = [k for k in ("bc_weight", "bc_pretrain_steps", "critic_pretrain_steps",
+                        "intervene_episodes") if params.get(k)]
     if interveners is not None:
         used.append("an intervener")
     if used:
@@ -278,6 +280,14 @@ def _model(spec: RunSpec, out: Path, params: dict[str, Any], venv: Any, resume: 
         stats = clone_actor(model, int(params["bc_pretrain_steps"]), spec.seed)
         cloned_s = time.perf_counter() - t0
         write_json_atomic(out / "bc_pretrain.json", {**stats, "wall_s": round(cloned_s, 2)})
+    if params.get("critic_pretrain_steps"):
+        from visreward.agents.bc import pretrain_critic
+
+        t0 = time.perf_counter()
+        stats = pretrain_critic(model, int(params["critic_pretrain_steps"]), spec.seed)
+        fitted_s = time.perf_counter() - t0
+        cloned_s += fitted_s
+        write_json_atomic(out / "critic_pretrain.json", {**stats, "wall_s": round(fitted_s, 2)})
     for name in ("curve.csv", "health.csv"):
         (out / name).unlink(missing_ok=True)
     return model, 0, cloned_s
