@@ -1,10 +1,14 @@
 """Shared test set-up: headless rendering, and the session's one Ray cluster (started with
 the commands of docs/guide.md's "Running on a Ray cluster", as a user would)."""
 
+import contextlib
+import io
 import os
 import re
 import subprocess
+import sys
 import tempfile
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -69,33 +73,66 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             item.add_marker(pytest.mark.xdist_group("ray"))
 
 
-def cli_in_process(args: list[str], cwd: Path | None = None) -> tuple[int, str, str]:
-    """``visreward ARGS`` through :func:`visreward.cli.main` in this process (from ``cwd``):
-    ``(exit code, stdout, stderr)``, with the environment, the working folder and torch's
-    thread count put back afterwards. A subprocess would prove nothing more where the test
-    is of what the command does, and each would pay the imports again (~3 s)."""
-    import contextlib
-    import io
-
+@contextlib.contextmanager
+def _put_back(cwd: Path | None) -> Iterator[tuple[io.StringIO, io.StringIO]]:
+    """Run the block from ``cwd`` with stdout and stderr captured (the two buffers it
+    yields), then put back the environment, the working folder, ``sys.argv``, ``sys.path``
+    and torch's thread count."""
     import torch
 
-    from visreward.cli import main
-
     env, threads, here = dict(os.environ), torch.get_num_threads(), Path.cwd()
+    argv, path = list(sys.argv), list(sys.path)
     out, err = io.StringIO(), io.StringIO()
     try:
         if cwd is not None:
             os.chdir(cwd)
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            try:
-                code = main(args)
-            except SystemExit as exc:  # argparse's errors
-                code = exc.code if isinstance(exc.code, int) else 2
+            yield out, err
     finally:
         os.chdir(here)
         os.environ.clear()
         os.environ.update(env)
+        sys.argv[:], sys.path[:] = argv, path
         torch.set_num_threads(threads)
+
+
+def _exit_code(call: Callable[[], int | None]) -> int:
+    """``call()``'s return value, or the code of the ``SystemExit`` it raises (argparse's
+    errors, a script's ``raise SystemExit(main())``): 0 for None, 2 for a message."""
+    try:
+        code = call()
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) or exc.code is None else 2
+    return 0 if code is None else code
+
+
+def cli_in_process(args: list[str], cwd: Path | None = None) -> tuple[int, str, str]:
+    """``visreward ARGS`` through :func:`visreward.cli.main` in this process (from ``cwd``):
+    ``(exit code, stdout, stderr)``, with the environment, the working folder and torch's
+    thread count put back afterwards. A subprocess would prove nothing more where the test
+    is of what the command does, and each would pay the imports again (~3 s)."""
+    from visreward.cli import main
+
+    with _put_back(cwd) as (out, err):
+        code = _exit_code(lambda: main(args))
+    return code, out.getvalue(), err.getvalue()
+
+
+def script_in_process(script: Path, args: list[str]) -> tuple[int, str, str]:
+    """``python SCRIPT ARGS`` in this process (``runpy``, as ``__main__``, its folder first
+    on ``sys.path`` as Python puts it): ``(exit code, stdout, stderr)``, with what
+    :func:`cli_in_process` puts back put back. For the experiment and benchmark scripts,
+    whose tests are of what they print; each subprocess would pay the imports again."""
+    import runpy
+
+    with _put_back(None) as (out, err):
+        sys.argv[:] = [str(script), *args]
+        sys.path.insert(0, str(script.parent))
+
+        def run() -> None:
+            runpy.run_path(str(script), run_name="__main__")
+
+        code = _exit_code(run)
     return code, out.getvalue(), err.getvalue()
 
 

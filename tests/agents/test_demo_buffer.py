@@ -408,10 +408,14 @@ def test_bc_pretraining_of_a_td3_actor(demos):
 @needs_sbx
 def test_critic_pretraining_fits_the_critic_alone_to_the_demonstrations(demos):
     """pretrain_critic: the critic's TD loss on the demonstrations falls, its target
-    network follows it, and the actor is left as it was."""
+    network follows it, and the actor is left as it was; its targets carry no entropy
+    bonus (SBX's critic update reads the coefficient as 0)."""
     import jax
 
-    from visreward.agents.bc import pretrain_critic
+    from visreward.agents.bc import _no_entropy_bonus, pretrain_critic
+
+    zero = _no_entropy_bonus()
+    assert float(zero.apply_fn({"params": zero.params})) == 0.0
 
     model, err = _bc_model("sac", demos)
     before, target = err(), model.policy.qf_state.target_params

@@ -2,13 +2,11 @@
 show them (tiny inputs: Pendulum demos, a tiny T-CNN, a TD3 policy of 300 steps), and print
 their tables."""
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
+from tests.conftest import script_in_process
 from visreward.agents import RunSpec
 from visreward.agents.train import train_run
 from visreward.classifiers import ArchConfig, train_classifier
@@ -41,14 +39,13 @@ def inputs(tmp_path_factory):
 
 
 def _bench(script, *args):
-    """Run ``script`` of benchmarks/ or, failing that, of experiments/."""
-    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    """Run ``script`` of benchmarks/ or, failing that, of experiments/, in this process
+    (the tests are of what it prints): its stdout."""
     path = ROOT / "benchmarks" / script
     path = path if path.exists() else ROOT / "experiments" / script
-    out = subprocess.run([sys.executable, str(path), *map(str, args)],
-                         capture_output=True, text=True, env=env, timeout=600)
-    assert out.returncode == 0, out.stderr[-2000:]
-    return out.stdout
+    code, out, err = script_in_process(path, [str(a) for a in args])
+    assert code == 0, err[-2000:]
+    return out
 
 
 def test_reward_grading_prints_each_visual_reward_per_distance_band(inputs):

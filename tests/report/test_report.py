@@ -75,6 +75,33 @@ def test_table_cells_and_wilcoxon_match_scipy(store):
     assert "\\begin{tabular}" in (store / "tables" / "table4.tex").read_text()
 
 
+
+def test_the_sign_flip_test_equals_scipys_wilcoxon_to_the_last_bit():
+    """Where scipy's wilcoxon runs its exact permutation test (ties or zero differences,
+    n <= 13), the report computes it in one array: the same p and statistic, bit for bit;
+    the rest goes to scipy. Success rates in tenths, as a study's are (ties and zeros)."""
+    import warnings
+
+    from visreward.report.stats import _ties_or_zeros, wilcoxon
+
+    rng = np.random.default_rng(0)
+    cases = [(rng.integers(0, 11, n) / 10, rng.integers(0, 11, n) / 10)
+             for n in [*range(1, 10)] * 6 + [12]]
+    cases += [(np.array([0.9, 1.0, 0.5]), np.array([0.9, 0.2, 0.5]))]  # zeros
+    flips = 0
+    for x, y in cases:
+        if np.allclose(x, y):
+            continue
+        flips += _ties_or_zeros(x - y)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            expect = stats.wilcoxon(x, y)
+        got = wilcoxon(x, y)
+        assert (got["p"], got["statistic"]) == (float(expect.pvalue),
+                                                float(expect.statistic)), (x, y)
+    assert flips >= 30  # the sign-flip path, not scipy's, gave 33 of the 56
+
+
 def test_tables_list_rows_in_the_papers_order(store):
     """results.csv is gathered in path order (PPO before SAC and TD3); Tables 4 and 5 list
     tasks and algorithms as the paper does, or in the study config's order when it has one."""

@@ -29,7 +29,10 @@ term).
 :func:`pretrain_critic` (key ``critic_pretrain_steps``, SAC only, after the cloning) fits
 the critic to the demonstrations before RL: SBX SAC's own critic update and soft target
 update, on batches of demonstration transitions only, bootstrapping from the (cloned)
-actor's next actions. That is policy evaluation of the clone on the demonstrations' states,
+actor's next actions with no entropy bonus (the entropy coefficient 0 for these updates: at
+SAC's initial coefficient of 1, a clone's narrow distribution adds about -47 per step, and
+the values measured on Pusher came out near -4700 whatever the reward). That is policy
+evaluation of the clone on the demonstrations' states,
 so that the first online updates, and the Q-filter, start from a critic that has learned
 what the demonstrated path is worth (the offline-to-online idea of AWAC and Cal-QL; beyond
 the paper).
@@ -82,7 +85,7 @@ def pretrain_critic(model: Any, steps: int, seed: int) -> dict[str, Any]:
     """``steps`` updates of an SBX SAC ``model``'s critic (and its target) on
     ``model.batch_size`` demonstration transitions each, drawn (from ``seed``) with
     replacement; no termination (the tasks' episodes end by their time limit), discount
-    ``model.gamma``. Returns the first and last batches' critic loss."""
+    ``model.gamma``, no entropy bonus. Returns the first and last batches' critic loss."""
     rb = model.replay_buffer
     if not getattr(rb, "demo_size", 0):
         raise ValueError("critic pretraining needs the replay buffer's demonstrations")
@@ -91,11 +94,22 @@ def pretrain_critic(model: Any, steps: int, seed: int) -> dict[str, Any]:
             jnp.asarray(rb.demo_next_obs), jnp.asarray(rb.demo_rewards))
     pol = model.policy
     qf_state, key, losses = _critic_steps(type(model), float(model.tau), float(model.gamma),
-                                          pol.actor_state, pol.qf_state, model.ent_coef_state,
+                                          pol.actor_state, pol.qf_state, _no_entropy_bonus(),
                                           data, jnp.asarray(idx), model.key)
     pol.qf_state, model.key = qf_state, key
     return {"steps": int(steps), "first_loss": round(float(losses[0]), 6),
             "last_loss": round(float(losses[-1]), 6)}
+
+
+def _no_entropy_bonus() -> Any:
+    """An entropy-coefficient state that SBX SAC's ``update_critic`` reads as 0."""
+    import optax
+    from flax.training.train_state import TrainState
+    from sbx.sac.sac import ConstantEntropyCoef
+
+    coef = ConstantEntropyCoef(0.0)
+    params = coef.init(jax.random.PRNGKey(0))["params"]
+    return TrainState.create(apply_fn=coef.apply, params=params, tx=optax.identity())
 
 
 @partial(jax.jit, static_argnames=["cls"])

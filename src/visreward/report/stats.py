@@ -14,6 +14,9 @@ REWARD_PAIRS = (("dense", "sparse"), ("visual-dense", "visual-sparse"), ("dense"
 probabilities of improvement of :func:`rliable_estimates`."""
 MIN_N_WILCOXON = 6
 """With fewer than 6 pairs, an exact two-sided Wilcoxon test cannot reach p < 0.05."""
+MAX_N_SIGN_FLIPS = 13
+"""scipy's ``wilcoxon`` (method ``auto``) runs an exact permutation test over all 2^n sign
+flips when the differences hold ties or zeros and n <= 13 (2^13 < its 9999 resamples)."""
 
 
 def paired(
@@ -43,13 +46,44 @@ def wilcoxon(x: np.ndarray, y: np.ndarray) -> dict[str, Any]:
     if np.allclose(x, y):
         out["warning"] = "all pairs equal: the test is undefined"
         return out
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        res = stats.wilcoxon(x, y)
-    out["p"], out["statistic"] = float(res.pvalue), float(res.statistic)
+    d = np.asarray(x, float) - np.asarray(y, float)
+    if n <= MAX_N_SIGN_FLIPS and _ties_or_zeros(d):
+        out["p"], out["statistic"] = _sign_flip_test(d)
+    else:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = stats.wilcoxon(x, y)
+        out["p"], out["statistic"] = float(res.pvalue), float(res.statistic)
     if n < MIN_N_WILCOXON:
         out["warning"] = f"n={n} < {MIN_N_WILCOXON}: cannot reach p < 0.05"
     return out
+
+
+def _ties_or_zeros(d: np.ndarray) -> bool:
+    """Whether scipy's ``wilcoxon`` leaves its exact null distribution for ``d``: a zero
+    difference, or two equal |differences|."""
+    nonzero = np.abs(d[d != 0])
+    return len(nonzero) < len(d) or len(np.unique(nonzero)) < len(nonzero)
+
+
+def _sign_flip_test(d: np.ndarray) -> tuple[float, float]:
+    """``(p, statistic)`` of scipy's ``wilcoxon`` where it runs its exact permutation test
+    (:data:`MAX_N_SIGN_FLIPS`), to the last bit, in one array: the signed-rank sum R+ of
+    the non-zero differences against its value under each of their 2^m sign patterns (a
+    zero's flip leaves R+ as it is, so scipy's 2^n patterns hold each of these 2^(n-m)
+    times), two-sided with scipy's tolerance for equal values; the statistic min(R+, R-).
+    scipy evaluates R+ pattern by pattern in Python: seconds for n = 12, here microseconds."""
+    nonzero = d[d != 0]
+    ranks = stats.rankdata(np.abs(nonzero))
+    observed = float(ranks[nonzero > 0].sum())
+    m = len(nonzero)
+    positive = (np.arange(2 ** m)[:, None] >> np.arange(m)) & 1
+    null = positive @ ranks
+    gamma = abs(np.finfo(float).eps * 100 * observed)
+    less = np.count_nonzero(null <= observed + gamma) / 2 ** m
+    greater = np.count_nonzero(null >= observed - gamma) / 2 ** m
+    p = float(np.clip(min(less, greater) * 2, 0.0, 1.0))
+    return p, min(observed, float(ranks[nonzero < 0].sum()))
 
 
 def reward_tests(df: pd.DataFrame) -> list[dict[str, Any]]:
