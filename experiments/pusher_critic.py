@@ -62,9 +62,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--reward", default="dense", help="the oracle's dense or sparse reward, "
                    "or constant (the control)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="a SAC hyperparameter over the recipe's (e.g. ent_coef=auto_0.01)")
     p.add_argument("--out", required=True)
     a = p.parse_args(argv)
     from visreward.agents import RunSpec, callbacks
+    from visreward.agents.algos import parse_overrides
     from visreward.agents.train import train_run
 
     overrides = {"policy_kwargs": {"net_arch": [256, 256], "layer_norm": True},
@@ -73,6 +76,7 @@ def main(argv: list[str] | None = None) -> int:
                  "reward_scale": 10 if a.reward == "dense" else 1}
     if a.critic_steps:
         overrides["critic_pretrain_steps"] = a.critic_steps
+    overrides.update(parse_overrides(a.set))
     spec = RunSpec(task=a.task, algo="sac", reward=a.reward, seed=a.seed, steps=a.steps,
                    overrides=overrides, eval_every=a.every, eval_episodes=10,
                    checkpoint_every=a.steps, engine="sbx", demo_ratio=0.5,

@@ -128,7 +128,8 @@ def test_classifier_errors_lists_every_wrong_frame(inputs):
 def test_pusher_critic_scores_the_demonstrations_at_every_curve_point(inputs, tmp_path):
     out = _bench("pusher_critic.py", "--task", "pendulum", "--demos", inputs / "train.h5",
                  "--steps", 200, "--every", 100, "--clone-steps", 20,
-                 "--critic-steps", 20, "--reward", "sparse", "--out", tmp_path / "r")
+                 "--critic-steps", 20, "--reward", "sparse", "--set", "ent_coef=auto_0.1",
+                 "--out", tmp_path / "r")
     assert "| step | success | final D_P [m] | Q(s, a_demo) | Q(s, pi(s)) |" in out
     assert [line.split("|")[1].strip() for line in out.splitlines()
             if line.startswith("| ") and line.split("|")[1].strip().isdigit()] == \
