@@ -13,7 +13,8 @@ fi
 dst=$(mkdir -p "$dst" && cd "$dst" && pwd)
 cd "$src"
 find . -type f \( -name config.json -o -name curve.csv -o -name health.csv -o -name train.json \
-  -o -name eval.json -o -name bc_pretrain.json -o -name result.json -o -name report.md \
+  -o -name eval.json -o -name bc_pretrain.json -o -name critic_pretrain.json \
+  -o -name critic_gap.json -o -name result.json -o -name report.md \
   -o -name results.csv -o -name study.json -o -name '*.png' -o -name '*.hash' \
   -o -path './classifiers/*.json' \) -not -path '*/checkpoints/*' -not -path '*/tb/*' -print0 |
   while IFS= read -r -d '' f; do mkdir -p "$dst/$(dirname "$f")" && cp "$f" "$dst/$f"; done
