@@ -375,13 +375,15 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--task", default="pusher")
     parser.add_argument("--physics", action="store_true")
+    parser.add_argument("--threshold", type=float, default=None,
+                        help="the success threshold in m (default: the task's, 0.01)")
     parser.add_argument("--verbose", action="store_true", help="print every episode")
     parser.add_argument("--bar", action="store_true",
                         help="run the earlier bar-pushing expert instead of PusherExpert")
     parser.add_argument("--seed-base", type=int, default=None,
                         help="one seed set starting here instead of training and test seeds")
     args = parser.parse_args()
-    task = get_task(args.task)
+    task = get_task(args.task, threshold=args.threshold)
     if args.episodes:
         env = task.make_env(render=False)
         sets = (("training seeds", TRAIN_SEED), ("test seeds", TEST_SEED))

@@ -1,6 +1,10 @@
 # The paper's full study: 4 tasks x 4 algorithms x 4 rewards x 5 seeds = 320 runs at 2M
 # (Pendulum) and 10M (others) steps, 1000 test episodes. Months of CPU: run it on a Ray
 # cluster (visreward study run paper --backend ray --address auto).
+# Pusher is the registered task `pusher`: Gymnasium's Pusher-v5 as the paper ran it, its
+# camera, and the paper's text's 1 cm threshold (the authors' code registers 0.005 m;
+# docs/results/tasks.md says why 1 cm). No variant: the measured physics allows the push
+# within 100 steps, and the scripted expert succeeds in 95% of training seeds.
 name: paper
 tasks: [pendulum, reacher, pusher, fetch-reach]
 algorithms: [ddpg, td3, sac, ppo]

@@ -33,6 +33,13 @@
 # study's budget) and 80% at 30k. Pusher's dense reward (-D_P) is flat until the arm
 # touches the object, and SAC at 30k never moved it (0%, against the expert's 47%). DDPG
 # is not tuned. The budgets here are unchanged.
+# Pusher here is the registered task `pusher` (Gymnasium's Pusher-v5 through the paper's
+# camera, the paper's 1 cm threshold), not a variant: docs/results/tasks.md measured that
+# physics lets a push reach the goal within 100 steps from every start the task draws, and
+# the corner-push expert (task revision 2) now succeeds in 95% / 92% of training / test
+# seeds (the 47% above was the earlier bar-pushing expert's). The view chosen for Pusher's
+# classifier, `pusher-close`, is a camera beside it that this grid does not use, to keep
+# the paper's view.
 name: reduced
 tasks: [pendulum, reacher, pusher, fetch-reach]
 algorithms: [ddpg, td3, sac, ppo]
