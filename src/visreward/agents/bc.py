@@ -32,10 +32,9 @@ update, on batches of demonstration transitions only, bootstrapping from the (cl
 actor's next actions with no entropy bonus (the entropy coefficient 0 for these updates: at
 SAC's initial coefficient of 1, a clone's narrow distribution adds about -47 per step, and
 the values measured on Pusher came out near -4700 whatever the reward). That is policy
-evaluation of the clone on the demonstrations' states,
-so that the first online updates, and the Q-filter, start from a critic that has learned
-what the demonstrated path is worth (the offline-to-online idea of AWAC and Cal-QL; beyond
-the paper).
+evaluation of the clone on the demonstrations' states, so that the first online updates,
+and the Q-filter, start from a critic that has learned what the demonstrated path is worth
+(the offline-to-online idea of AWAC and Cal-QL; beyond the paper).
 """
 
 from __future__ import annotations

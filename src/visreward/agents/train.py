@@ -244,7 +244,7 @@ def _model(spec: RunSpec, out: Path, params: dict[str, Any], venv: Any, resume: 
            learner_demos: LearnerDemos | None) -> tuple[Any, int, float]:
     """``(model, start_steps, prior_wall_s)``: resumed from the newest sound checkpoint
     (its curve and health rows past it dropped), else built afresh (``prior_wall_s``: the
-    seconds its actor's behaviour cloning took, if any)."""
+    seconds its actor's behaviour cloning and its critic's fit took, if any)."""
     cls = model_class(spec.algo, spec.engine, params)
 
     def load(ref: CheckpointRef) -> Any:
@@ -272,7 +272,7 @@ def _model(spec: RunSpec, out: Path, params: dict[str, Any], venv: Any, resume: 
     )
     if learner_demos is not None:
         attach_demos(model, learner_demos.transitions, learner_demos.rewards)
-    cloned_s = 0.0  # the cloning is part of the run's wall time (and its time to skill)
+    cloned_s = 0.0  # the cloning (and fit) is part of the run's wall time and time to skill
     if params.get("bc_pretrain_steps"):
         from visreward.agents.bc import clone_actor
 
