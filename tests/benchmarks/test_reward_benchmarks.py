@@ -136,7 +136,6 @@ def test_pusher_critic_scores_the_demonstrations_at_every_curve_point(inputs, tm
         ["0", "100", "200"]
 
 
-
 def test_report_stats_prints_scipys_and_the_reports_p_side_by_side():
     out = _bench("report_stats.py", "--n", 3, 7, "--repeat", 1)
     assert "| n | p (scipy) | p (report) | scipy [s] | report [s] | ratio |" in out
