@@ -17,6 +17,7 @@ import yaml
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
+from visreward.agents.demo_starts import START_KEYS
 from visreward.agents.engines import ALGORITHMS, DEFAULT_ENGINE, get_engine
 from visreward.devices import torch_device
 from visreward.errors import ConfigError
@@ -32,7 +33,7 @@ INTERVENE_KEYS = ("intervene_episodes", "intervene_share", "intervene_after")
 """Interventions as in HIL-SERL (:mod:`visreward.agents.interventions`)."""
 _OWN_KEYS = {"n_envs", "vec_env", "action_noise", "action_noise_std", "reward_scale",
              "bc_weight", "bc_qfilter", "bc_decay_steps", "bc_pretrain_steps",
-             "critic_pretrain_steps", *INTERVENE_KEYS}
+             "critic_pretrain_steps", *INTERVENE_KEYS, *START_KEYS}
 """``reward_scale``: the training rewards are multiplied by it (not the learning curve's
 oracle returns, nor the evaluation's). ``bc_weight`` (> 0) and ``bc_qfilter``: a
 behaviour-cloning term on the demonstration rows of the actor's batch (SAC, TD3 on SBX, with
@@ -42,7 +43,9 @@ behaviour cloning on the demonstrations before RL (the same engine and algorithm
 ``critic_pretrain_steps``: updates of the critic on the demonstrations alone after that
 (SAC on SBX; :func:`visreward.agents.bc.pretrain_critic`).
 ``intervene_*``: the scripted expert takes over some early episodes
-(:mod:`visreward.agents.interventions`; off-policy runs with ``demo_ratio`` > 0)."""
+(:mod:`visreward.agents.interventions`; off-policy runs with ``demo_ratio`` > 0).
+``demo_start_*``: some training episodes start from demonstration states
+(:mod:`visreward.agents.demo_starts`; runs with ``demo_ratio`` > 0)."""
 BC_KEYS = ("bc_weight", "bc_qfilter", "bc_decay_steps")
 """The keys of the BC term (attributes of the model, saved with it); a run with no BC term
 (a control) has none of them."""

@@ -64,6 +64,23 @@ class DemoTransitions:
         return len(self.obs)
 
 
+def select_episodes(ds: Any, kinds: Sequence[str] = DEFAULT_DEMO_KINDS,
+                    episodes: int | None = None) -> list[Any]:
+    """``ds``'s episodes of ``kinds``, its first ``episodes`` such when given (more than it
+    holds, or none of ``kinds``, is refused): the episodes a run learns from."""
+    eps = [e for e in ds.episodes if e.kind in kinds]
+    if not eps:
+        have = sorted({e.kind for e in ds.episodes})
+        raise ConfigError(f"the demonstrations hold no episode of kinds {list(kinds)} "
+                          f"(they hold {have}); choose others with --demo-kinds")
+    if episodes is not None:
+        if episodes > len(eps):
+            raise ConfigError(f"demo_episodes {episodes}: the demonstrations hold only "
+                              f"{len(eps)} episodes of kinds {list(kinds)}")
+        eps = eps[:episodes]
+    return eps
+
+
 def demo_transitions(ds: Any, kinds: Sequence[str] = DEFAULT_DEMO_KINDS,
                      episodes: int | None = None) -> DemoTransitions:
     """The transitions of ``ds``'s episodes of ``kinds`` (a :class:`DemoDataset`), of its
@@ -76,16 +93,7 @@ def demo_transitions(ds: Any, kinds: Sequence[str] = DEFAULT_DEMO_KINDS,
     ``dropped_first``. Episodes without states or actions (recorded outside a simulator)
     cannot give transitions: a :class:`ConfigError` says so.
     """
-    eps = [e for e in ds.episodes if e.kind in kinds]
-    if not eps:
-        have = sorted({e.kind for e in ds.episodes})
-        raise ConfigError(f"the demonstrations hold no episode of kinds {list(kinds)} "
-                          f"(they hold {have}); choose others with --demo-kinds")
-    if episodes is not None:
-        if episodes > len(eps):
-            raise ConfigError(f"demo_episodes {episodes}: the demonstrations hold only "
-                              f"{len(eps)} episodes of kinds {list(kinds)}")
-        eps = eps[:episodes]
+    eps = select_episodes(ds, kinds, episodes)
     obs, acts, nxt, frames, measures = [], [], [], [], []
     dropped = 0
     for e in eps:

@@ -16,7 +16,9 @@ from visreward.agents.demo_buffer import (
     DemoTransitions,
     demo_transitions,
     oracle_demo_rewards,
+    select_episodes,
 )
+from visreward.agents.demo_starts import StartPath, start_paths
 from visreward.agents.spec import RunSpec
 from visreward.classifiers.data import progress_targets
 from visreward.errors import ConfigError, warn
@@ -66,6 +68,8 @@ class LearnerDemos:
     path: str
     sha256: str
     kinds: tuple[str, ...]
+    starts: tuple[StartPath, ...] = ()
+    """The successful episodes' replayable paths (``demo_start_share``)."""
 
     def record(self) -> dict[str, Any]:
         return {"demos": self.path, "demos_sha256": self.sha256, "kinds": list(self.kinds),
@@ -96,7 +100,8 @@ def prepare_learner_demos(spec: RunSpec, classifier: FrameClassifier | None = No
         rewards = np.full(len(tr), reward.constant * scale, np.float32)
     else:
         rewards = oracle_demo_rewards(tr, reward, task) * scale
-    return LearnerDemos(tr, rewards, scorer, path, ds.fingerprint(), kinds)
+    starts = start_paths(select_episodes(ds, kinds, spec.demo_episodes))
+    return LearnerDemos(tr, rewards, scorer, path, ds.fingerprint(), kinds, starts)
 
 
 @dataclass

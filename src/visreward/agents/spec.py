@@ -13,6 +13,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 
 from visreward.agents.algos import ALGORITHMS
 from visreward.agents.demo_buffer import check_demo_kinds, check_demo_ratio
+from visreward.agents.demo_starts import DemoStarts, StartPath
 from visreward.agents.engines import DEFAULT_ENGINE, get_engine
 from visreward.agents.interventions import Intervene, Intervener
 from visreward.devices import torch_device
@@ -317,8 +318,16 @@ def load_classifier(spec: RunSpec, run_dir: Path | None = None) -> FrameClassifi
     return clf.warm_up()
 
 
-def env_factory(spec: RunSpec, render: bool | None = None) -> Callable[[], gym.Env]:
-    """A function making one monitored, flat-observation env of the run's task and reward."""
+StartDraws = tuple[Sequence[StartPath], float, int, list[int]]
+"""One env's :class:`~visreward.agents.demo_starts.DemoStarts` arguments after the env:
+paths, share, latest step, seed."""
+
+
+def env_factory(spec: RunSpec, render: bool | None = None,
+                starts: StartDraws | None = None) -> Callable[[], gym.Env]:
+    """A function making one monitored, flat-observation env of the run's task and reward;
+    with ``starts``, some of its episodes start from demonstration states
+    (:class:`~visreward.agents.demo_starts.DemoStarts`, below the reward)."""
     task = get_task(spec.task, threshold=spec.threshold)
     reward = get_reward(spec.reward)
     render = reward.visual if render is None else render
@@ -326,7 +335,10 @@ def env_factory(spec: RunSpec, render: bool | None = None) -> Callable[[], gym.E
         reward = get_reward("dense")  # an oracle-only env (learning-curve evaluations)
 
     def make() -> gym.Env:
-        env: gym.Env = TaskEnv(task.make_env(render=render), task, reward)
+        env: gym.Env = task.make_env(render=render)
+        if starts is not None:
+            env = DemoStarts(env, *starts)
+        env = TaskEnv(env, task, reward)
         if isinstance(env.observation_space, gym.spaces.Dict):
             env = gym.wrappers.FlattenObservation(env)
         return Monitor(env)
@@ -357,12 +369,15 @@ class VecScaleReward(VecEnvWrapper):
 def make_vec_env(
     spec: RunSpec, n_envs: int, classifier: FrameClassifier | None, subprocess: bool = False,
     reward_scale: float = 1.0, interveners: Sequence[Intervener] | None = None,
+    starts: Sequence[StartDraws] | None = None,
 ) -> VecEnv:
     """The training ``VecEnv``; for visual rewards frames are scored in one batched forward
     (and kept in each step's ``info`` for a ``query`` refinement's labeller); rewards times
     ``reward_scale``. ``interveners``: one per env, who may take over its episodes
-    (:class:`~visreward.agents.interventions.Intervene`)."""
-    fns = [env_factory(spec) for _ in range(n_envs)]
+    (:class:`~visreward.agents.interventions.Intervene`); ``starts``: one per env, the
+    demonstration starts' arguments (:class:`~visreward.agents.demo_starts.DemoStarts`)."""
+    draws: Sequence[StartDraws | None] = starts if starts is not None else [None] * n_envs
+    fns = [env_factory(spec, starts=d) for d in draws]
     if interveners is not None:
         fns = [_intervened(fn, iv) for fn, iv in zip(fns, interveners, strict=True)]
     venv: VecEnv = SubprocVecEnv(fns) if subprocess and n_envs > 1 else DummyVecEnv(fns)

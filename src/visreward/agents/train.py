@@ -52,6 +52,7 @@ from visreward.agents.checkpoints import (
     save_checkpoint,
 )
 from visreward.agents.demo_buffer import attach_demos, buffer_kwargs, check_demo_batch
+from visreward.agents.demo_starts import check_starts, start_settings
 from visreward.agents.engines import get_engine
 from visreward.agents.health import health_summary
 from visreward.agents.inputs import (
@@ -65,6 +66,7 @@ from visreward.agents.spec import (
     CURVE_SEED,
     FINAL_CLASSIFIER,
     RunSpec,
+    StartDraws,
     env_factory,
     load_classifier,
     make_vec_env,
@@ -79,6 +81,7 @@ from visreward.refine.callback import REFINE_FIELDS, RefinementCallback
 from visreward.rewards import get_reward
 from visreward.rewards.base import FrameClassifier
 from visreward.tasks import get_task
+from visreward.tasks.base import Task
 
 
 def same_spec(old: dict[str, Any], new: RunSpec) -> bool:
@@ -122,12 +125,13 @@ def train_run(
     ``intervene_*`` keys, if any.
     """
     out = Path(out)
-    get_task(spec.task, threshold=spec.threshold)
+    task = get_task(spec.task, threshold=spec.threshold)
     params = spec.hyperparams()
     engine = get_engine(spec.engine)
     if torch_threads:
         engine.set_threads(torch_threads)  # before the engine's first import (XLA's flags)
     check_hyperparams(spec.algo, params, spec.engine)
+    start_share, _ = start_settings(params, task)
     if torch_threads:
         torch.set_num_threads(torch_threads)
     # fail early on a bad checkpoint, before the run folder is made; its engine is built
@@ -142,6 +146,9 @@ def train_run(
     _check_control_recipe(spec, params, interveners)
     check_demo_batch(spec.batch_demo_ratio, int(params.get("batch_size", 256)))
     learner_demos = prepare_learner_demos(spec, classifier, demos) if spec.demo_ratio else None
+    if start_share:
+        assert learner_demos is not None
+        check_starts(task, learner_demos.starts)
     ensure_dir(out, "run folder")
     with FolderLock(out, "run folder", wait=lock_wait):
         return _train_locked(spec, out, params, classifier, resume, n_envs, verbose, command,
@@ -154,7 +161,7 @@ def _check_needs_demos(spec: RunSpec, params: dict[str, Any],
     if spec.demo_ratio:
         return
     used = [k for k in ("bc_weight", "bc_pretrain_steps", "critic_pretrain_steps",
-                        "intervene_episodes") if params.get(k)]
+                        "intervene_episodes", "demo_start_share") if params.get(k)]
     if interveners is not None:
         used.append("an intervener")
     if used:
@@ -173,6 +180,16 @@ def _check_control_recipe(spec: RunSpec, params: dict[str, Any],
     if spec.control and (params.get("intervene_episodes") or interveners is not None):
         raise ConfigError(f"control {spec.control!r} takes no interventions "
                           f"(intervene_episodes, an intervener)")
+
+
+def _demo_starts(spec: RunSpec, params: dict[str, Any], task: Task,
+                 learner_demos: LearnerDemos | None, n: int) -> list[StartDraws] | None:
+    """Each env's demonstration starts (``demo_start_*``), or ``None`` when off."""
+    share, latest = start_settings(params, task)
+    if not share:
+        return None
+    assert learner_demos is not None
+    return [(learner_demos.starts, share, latest, [spec.seed, i, 1]) for i in range(n)]
 
 
 def _check_folder(spec: RunSpec, out: Path, resume: bool) -> dict[str, Any] | None:
@@ -333,13 +350,16 @@ def _train_locked(
     # subproc: each env steps and renders in its own process (the classifier stays here)
     if interveners is None:
         interveners = scripted_interveners(task, params, spec.seed, n)
+    starts = _demo_starts(spec, params, task, learner_demos, n)
     venv = make_vec_env(spec, n, classifier, subprocess=params.get("vec_env") == "subproc",
-                        reward_scale=reward_scale, interveners=interveners)
+                        reward_scale=reward_scale, interveners=interveners, starts=starts)
     refiner = _refinement_callback(spec, refining, out, reward_scale, learner_demos)
     model, start_steps, prior_wall = _model(spec, out, params, venv, resume, verbose, refiner,
                                             learner_demos)
     if interveners is not None:  # a resumed run's interventions go on where they were
         venv.env_method("skip_episodes", start_steps // (n * task.episode_steps))
+    if starts is not None:
+        venv.env_method("skip_start_draws", start_steps // (n * task.episode_steps))
     eval_env = env_factory(spec, render=False)()
     seeds = [CURVE_SEED + i for i in range(spec.eval_episodes)]
     t0 = time.perf_counter()
