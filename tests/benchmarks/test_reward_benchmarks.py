@@ -140,3 +140,20 @@ def test_report_stats_prints_scipys_and_the_reports_p_side_by_side():
     out = _bench("report_stats.py", "--n", 3, 7, "--repeat", 1)
     assert "| n | p (scipy) | p (report) | scipy [s] | report [s] | ratio |" in out
     assert "the p-values equal to the last bit" in out
+
+
+def test_start_outcomes_reads_where_each_training_episode_started(tmp_path):
+    """A tiny Pusher run whose every training episode starts from the one expert
+    demonstration (``demo_start_share`` 1): the script finds no episode of the task's own
+    start, and counts each finished episode once."""
+    ds = collect(get_task("pusher"), 1, seed=1, progress=False)
+    demos = save_dataset(ds, tmp_path / "pusher.h5")
+    run = tmp_path / "run"
+    _bench("pusher_critic.py", "--demos", demos, "--steps", 300, "--every", 300,
+           "--clone-steps", 0, "--no-qfilter", "--set", "bc_weight=0",
+           "--set", "demo_start_share=1", "--set", "policy_kwargs={net_arch: [16]}",
+           "--set", "batch_size=16", "--out", run)
+    out = _bench("start_outcomes.py", run, "--parts", 1)
+    rows = [line.split("|") for line in out.splitlines() if line.startswith("| 1/1 |")]
+    assert rows and all(r[2].strip() != "0-0" for r in rows), out
+    assert sum(int(r[3]) for r in rows) >= 3, out

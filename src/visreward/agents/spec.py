@@ -35,9 +35,10 @@ reward (:data:`visreward.rewards.CONTROL_REWARDS`):
 * ``bc-only``: the recipe's cloned actor (``bc_pretrain_steps``), evaluated as it is, with
   no RL step (``steps`` 0, reward ``constant``: nothing reads a reward);
 * ``no-demo-batch``: the recipe with every lever of its demonstration entries (the critic,
-  the cloned actor, ``learning_starts``) but no demonstration rows in the batch and no BC
-  term, so that against the run without the control only the demonstrations in the
-  learner differ."""
+  the cloned actor and the critic's fit to the demonstrations before RL, ``learning_starts``,
+  the demonstration starts) but no demonstration rows in the batch and no BC term, so that
+  against the run without the control only the demonstrations in the learner's batch
+  differ."""
 
 
 def run_slug(task: str, algo: str, reward: str, seed: int, *, tag: str = "",
