@@ -215,13 +215,16 @@ def _static_push(m: Any, d: Any, qpos0: np.ndarray, q: np.ndarray, obj: int,
     return float(force_xy @ direction), _arm_contacts(m, d, obj)
 
 
-def episode(task: Any, env: Any, seed: int, bar: bool = False) -> dict[str, Any]:
-    """One seeded expert episode (the registered expert, or ``_BarPusher``) and its failure
-    mode."""
+def episode(task: Any, env: Any, seed: int, bar: bool = False,
+            corner: float | None = None) -> dict[str, Any]:
+    """One seeded expert episode (the registered expert, one ``corner`` of it, or
+    ``_BarPusher``) and its failure mode."""
     u = env.unwrapped
     obj = u.model.body("object").id
     obs, _ = env.reset(seed=seed)
     expert = _BarPusher() if bar else task.expert()
+    if corner is not None:
+        expert.corner = corner
     expert.reset(u, np.random.default_rng(seed))
     start, contact, measures = task.measure(env), None, []
     for step in range(task.episode_steps):
@@ -382,6 +385,8 @@ def main() -> None:
                         help="run the earlier bar-pushing expert instead of PusherExpert")
     parser.add_argument("--seed-base", type=int, default=None,
                         help="one seed set starting here instead of training and test seeds")
+    parser.add_argument("--corner", type=float, choices=(1.0, -1.0), default=None,
+                        help="PusherExpert pushing with this corner always")
     args = parser.parse_args()
     task = get_task(args.task, threshold=args.threshold)
     if args.episodes:
@@ -391,7 +396,8 @@ def main() -> None:
             sets = (("seeds", args.seed_base),)
         for name, base in sets:
             t0 = time.perf_counter()
-            rows = [episode(task, env, base + i, args.bar) for i in range(args.episodes)]
+            rows = [episode(task, env, base + i, args.bar, args.corner)
+                    for i in range(args.episodes)]
             if args.verbose:
                 for r in rows:
                     print(r)

@@ -226,6 +226,14 @@ class PusherExpert(_ExpertBase):
     W_YAW, W_FLAT, W_Z, W_REG = 0.3, 0.1, 0.5, 0.003  # IK residual weights
     C_YAW = 0.03  # candidate cost per unit |bisector - p|
 
+    def __init__(self, noise: float = 0.0, corner: float | None = None) -> None:
+        """``corner``: None (the default) chooses the corner per episode, by the IK cost;
+        +1 or -1 pushes with that one always (the prong at wrist y = -0.1 or +0.1)."""
+        super().__init__(noise)
+        if corner not in (None, 1.0, -1.0):
+            raise ValueError(f"corner must be None, 1 or -1, got {corner!r}")
+        self.corner = corner
+
     def reset(self, env: gym.Env, rng: np.random.Generator) -> None:
         """Choose the corner and the IK branch, and plan the travel, after ``env.reset``."""
         super().reset(env, rng)
@@ -243,7 +251,7 @@ class PusherExpert(_ExpertBase):
         starts = [q_now, *np.random.default_rng(7).uniform(self._low, self._high, (7, 7))]
         pre = self._point(obj, p, -self.GAP, self.Z_PUSH)
         best: tuple[float, float, np.ndarray] | None = None
-        for k in (1.0, -1.0):
+        for k in (1.0, -1.0) if self.corner is None else (float(self.corner),):
             for q0 in starts:
                 q = self._solve(q0, k, pre, p, qn=q0, nfev=60)
                 travel = self.W_TIME * self._bang_bang(q_now, q)
