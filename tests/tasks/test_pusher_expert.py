@@ -15,7 +15,8 @@ import pytest
 from visreward.tasks import SUCCESS_WINDOW, episode_success, get_task
 
 
-def _run(seed: int, noise: float = 0.0) -> tuple[float, np.ndarray]:
+def _run(seed: int, noise: float = 0.0,
+         corner: float | None = None) -> tuple[float, np.ndarray]:
     task = get_task("pusher")
     env = task.make_env(render=False)
     try:
@@ -23,6 +24,7 @@ def _run(seed: int, noise: float = 0.0) -> tuple[float, np.ndarray]:
         assert task.expert is not None
         expert = task.expert()
         expert.noise = noise
+        expert.corner = corner
         expert.reset(env.unwrapped, np.random.default_rng(seed))
         start = task.measure(env)
         measures = []
@@ -47,3 +49,16 @@ def test_pusher_expert_is_deterministic() -> None:
 
 def test_pusher_expert_noise_changes_the_episode() -> None:
     assert not np.array_equal(_run(1, noise=0.5)[1], _run(1)[1])
+
+
+def test_pusher_expert_held_to_one_corner_pushes_with_it() -> None:
+    """Seed 2's own choice is the corner -1; held to +1 the expert still succeeds, with
+    another episode; a corner other than +1 / -1 is refused."""
+    from visreward.tasks.experts import PusherExpert
+
+    held = _run(2, corner=1.0)[1]
+    assert episode_success(held, get_task("pusher").threshold)
+    assert not np.array_equal(held, _run(2)[1])
+    np.testing.assert_array_equal(_run(2, corner=-1.0)[1], _run(2)[1])
+    with pytest.raises(ValueError, match=r"corner must be None, 1 or -1, got 0\.5"):
+        PusherExpert(corner=0.5)
