@@ -142,10 +142,11 @@ def test_report_stats_prints_scipys_and_the_reports_p_side_by_side():
     assert "the p-values equal to the last bit" in out
 
 
-def test_start_outcomes_reads_where_each_training_episode_started(tmp_path):
+def test_start_outcomes_and_handover_read_a_run_with_demonstration_starts(tmp_path):
     """A tiny Pusher run whose every training episode starts from the one expert
-    demonstration (``demo_start_share`` 1): the script finds no episode of the task's own
-    start, and counts each finished episode once."""
+    demonstration (``demo_start_share`` 1): start_outcomes finds no episode of the task's
+    own start and counts each finished episode once; start_handover scores its policy from
+    each step asked."""
     ds = collect(get_task("pusher"), 1, seed=1, progress=False)
     demos = save_dataset(ds, tmp_path / "pusher.h5")
     run = tmp_path / "run"
@@ -157,3 +158,7 @@ def test_start_outcomes_reads_where_each_training_episode_started(tmp_path):
     rows = [line.split("|") for line in out.splitlines() if line.startswith("| 1/1 |")]
     assert rows and all(r[2].strip() != "0-0" for r in rows), out
     assert sum(int(r[3]) for r in rows) >= 3, out
+    out = _bench("start_handover.py", run, "--demos", demos, "--steps", 0, 5,
+                 "--episodes", 1)
+    rows = [line.split("|")[1].strip() for line in out.splitlines() if line.startswith("| ")]
+    assert "1 demonstrations" in out and rows[1:] == ["0", "5"], out
