@@ -373,6 +373,24 @@ def physics(task: Any, n_starts: int) -> None:
     env.close()
 
 
+def corner_choices(task: Any, seeds: range) -> None:
+    """The corner the free expert chooses on each seed, beside the push's direction."""
+    env = task.make_env(render=False)
+    rows = []
+    for seed in seeds:
+        env.reset(seed=seed)
+        expert = task.expert()
+        expert.reset(env.unwrapped, np.random.default_rng(seed))
+        d = env.unwrapped.data
+        push = d.body("goal").xpos[:2] - d.body("object").xpos[:2]
+        rows.append((float(np.degrees(np.arctan2(push[1], push[0]))), expert._k, seed))
+    env.close()
+    share = np.mean([k > 0 for _, k, _ in rows])
+    print(f"corner choices, seeds {seeds.start}..{seeds.stop - 1}: +1 in {share:.0%}")
+    for angle, k, seed in sorted(rows):
+        print(f"  push direction {angle:6.1f} deg  corner {k:+.0f}  (seed {seed})")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--episodes", type=int, default=100)
@@ -387,6 +405,8 @@ def main() -> None:
                         help="one seed set starting here instead of training and test seeds")
     parser.add_argument("--corner", type=float, choices=(1.0, -1.0), default=None,
                         help="PusherExpert pushing with this corner always")
+    parser.add_argument("--choices", type=int, default=0, metavar="N",
+                        help="print the corner the expert chooses on seeds 1..N")
     args = parser.parse_args()
     task = get_task(args.task, threshold=args.threshold)
     if args.episodes:
@@ -406,6 +426,8 @@ def main() -> None:
         env.close()
     if args.physics:
         physics(task, max(args.episodes, 100))
+    if args.choices:
+        corner_choices(task, range(1, args.choices + 1))
 
 
 if __name__ == "__main__":
