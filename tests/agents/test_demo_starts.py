@@ -101,8 +101,11 @@ def test_starts_are_drawn_per_episode_and_the_learner_acts_the_rest(paths):
 @pytest.mark.parametrize("keys, match", [
     ({"demo_start_share": 1.5}, r"demo_start_share must be a number in \[0, 1\], got 1.5"),
     ({"demo_start_share": "half"}, "demo_start_share must be a number"),
-    ({"demo_start_latest": 0}, r"demo_start_latest must be an integer step in \[1, 99\]"),
-    ({"demo_start_latest": 100}, r"task 'pendulum' runs 100 steps\), got 100"),
+    ({"demo_start_share": 1, "demo_start_latest": 0},
+     r"demo_start_latest must be an integer step in \[1, 99\]"),
+    ({"demo_start_share": 1, "demo_start_latest": 100},
+     r"task 'pendulum' runs 100 steps\), got 100"),
+    ({"demo_start_latest": 40}, "demo_start_share is 0 \\(none\\)"),
 ])
 def test_bad_start_keys_are_refused(keys, match):
     with pytest.raises(ConfigError, match=match):

@@ -66,6 +66,9 @@ def start_settings(params: dict[str, Any], task: Task) -> tuple[float, int]:
     share = params.get("demo_start_share", 0.0)
     if not isinstance(share, (int, float)) or isinstance(share, bool) or not 0 <= share <= 1:
         raise ConfigError(f"demo_start_share must be a number in [0, 1], got {share!r}")
+    if not share and "demo_start_latest" in params:
+        raise ConfigError("demo_start_latest places the demonstration starts, and "
+                          "demo_start_share is 0 (none): set demo_start_share > 0 or drop it")
     top = task.episode_steps - 1
     latest = params.get("demo_start_latest", task.episode_steps - SUCCESS_WINDOW)
     if not isinstance(latest, int) or isinstance(latest, bool) or not 1 <= latest <= top:
