@@ -30,7 +30,7 @@ import gymnasium as gym
 import numpy as np
 
 from visreward.errors import ConfigError, VisrewardError
-from visreward.tasks.base import SUCCESS_WINDOW, Task
+from visreward.tasks.base import SUCCESS_WINDOW, Task, flat_obs
 
 START_KEYS = ("demo_start_share", "demo_start_latest")
 """The keys of the demonstration starts."""
@@ -78,10 +78,6 @@ def start_settings(params: dict[str, Any], task: Task) -> tuple[float, int]:
     return float(share), latest
 
 
-def _flat(env: gym.Env, obs: Any) -> np.ndarray:
-    return np.asarray(gym.spaces.flatten(env.observation_space, obs), np.float64)
-
-
 def replay(env: gym.Env, path: StartPath, k: int) -> tuple[Any, dict[str, Any]]:
     """Reset ``env`` with ``path``'s seed and take its first ``k`` actions; the env's own
     random stream is put back, so its next reset draws as if this one had not happened.
@@ -93,7 +89,7 @@ def replay(env: gym.Env, path: StartPath, k: int) -> tuple[Any, dict[str, Any]]:
     for action in path.actions[:k]:
         obs, _r, _term, _trunc, info = env.step(action)
     want = path.states[k - 1]
-    got = _flat(env, obs)
+    got = flat_obs(env, obs)
     if got.shape != want.shape or not np.allclose(got, want, rtol=0, atol=1e-6):
         worst = float(np.max(np.abs(got - want))) if got.shape == want.shape else np.inf
         raise ReplayMismatch(f"replaying demonstration seed {path.seed} to step {k} reached "

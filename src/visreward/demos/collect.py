@@ -19,6 +19,7 @@ from visreward.demos.dataset import DemoDataset, Episode
 from visreward.errors import ConfigError, UnknownNameError
 from visreward.provenance import provenance
 from visreward.tasks import Task, episode_length, episode_success, get_task
+from visreward.tasks.base import flat_obs
 from visreward.tasks.rendering import render_rgb
 
 TRAIN_SEED = 0
@@ -34,10 +35,6 @@ WANDER_HOLD = 10
 """Steps each random action of a ``wander`` episode is held: a held action carries the robot
 to its workspace's edges (fresh random actions each step only jitter it about its start),
 where a learning policy's first exploits were found (beyond the paper)."""
-
-
-def _flat_obs(env: gym.Env, obs: Any) -> np.ndarray:
-    return np.asarray(gym.spaces.flatten(env.observation_space, obs), dtype=np.float64)
 
 
 def episode_policy(task: Task, env: gym.Env, seed: int,
@@ -84,7 +81,7 @@ def record_episode(
     it (e.g. a trained agent).
     """
     obs, _ = env.reset(seed=seed)
-    reset_state = _flat_obs(env, obs)
+    reset_state = flat_obs(env, obs)
     env.action_space.seed(seed)
     act = policy or episode_policy(task, env, seed, kind)
     frames, measures, states, actions = [], [], [], []
@@ -93,7 +90,7 @@ def record_episode(
         obs, _r, terminated, _truncated, _info = env.step(action)
         frames.append(render_rgb(env))
         measures.append(task.measure(env))
-        states.append(_flat_obs(env, obs))
+        states.append(flat_obs(env, obs))
         actions.append(action)
         if terminated:
             raise RuntimeError(f"{task.env_id} terminated early; visreward tasks never do")

@@ -254,3 +254,9 @@ def episode_length(measures: np.ndarray, threshold: float) -> int:
     m = np.asarray(measures, dtype=np.float64)
     hits = np.flatnonzero(m < threshold)
     return int(hits[0]) + 1 if hits.size else int(m.size)
+
+
+def flat_obs(env: gym.Env, obs: Any) -> np.ndarray:
+    """``obs`` of ``env`` as the flat float64 row a dataset records (``states``,
+    ``reset_state``): what a replay of a recorded episode is checked against."""
+    return np.asarray(gym.spaces.flatten(env.observation_space, obs), dtype=np.float64)
