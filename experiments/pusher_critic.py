@@ -15,7 +15,10 @@ demonstration's is higher (what the Q-filter keeps), and the actions' distance.
 
 ``--critic-steps N`` fits the critic to the demonstrations for N updates after the cloning
 (``critic_pretrain_steps``); ``--reward sparse`` or ``constant`` trains on the oracle's
-sparse reward or the control's -1 (the dense reward alone is scaled by 10, as in probe 7).
+sparse reward or the control's -1 (the dense reward alone is scaled by 10, as in probe 7),
+``--reward visual-dense --classifier C.pt`` on a classifier's (the demonstrations then of
+the classifier's task, e.g. ``--task pusher-close``); ``--control bc-only`` evaluates the
+recipe's cloned actor as it is (no RL step: ``--steps`` and the critic's view unused).
 """
 
 from __future__ import annotations
@@ -61,6 +64,9 @@ def main(argv: list[str] | None = None) -> int:
                    help="critic_pretrain_steps: the critic fitted to the demonstrations first")
     p.add_argument("--reward", default="dense", help="the oracle's dense or sparse reward, "
                    "or constant (the control)")
+    p.add_argument("--classifier", default=None, help="the classifier of a visual reward")
+    p.add_argument("--control", default="", choices=("", "bc-only", "no-demo-batch"),
+                   help="a control arm of the recipe (RunSpec.control)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a SAC hyperparameter over the recipe's (e.g. ent_coef=auto_0.01)")
@@ -74,12 +80,15 @@ def main(argv: list[str] | None = None) -> int:
                  "bc_weight": 5, "bc_qfilter": not a.no_qfilter,
                  "bc_pretrain_steps": a.clone_steps, "learning_starts": 0,
                  "reward_scale": 10 if a.reward == "dense" else 1}
+    if a.control:  # a control arm has no BC term (RunSpec.control)
+        del overrides["bc_weight"], overrides["bc_qfilter"]
     if a.critic_steps:
         overrides["critic_pretrain_steps"] = a.critic_steps
     overrides.update(parse_overrides(a.set))
     spec = RunSpec(task=a.task, algo="sac", reward=a.reward, seed=a.seed, steps=a.steps,
-                   overrides=overrides, eval_every=a.every, eval_episodes=10,
-                   checkpoint_every=a.steps, engine="sbx", demo_ratio=0.5,
+                   classifier=a.classifier, control=a.control, overrides=overrides,
+                   eval_every=a.every, eval_episodes=10,
+                   checkpoint_every=max(a.steps, 1), engine="sbx", demo_ratio=0.5,
                    demo_kinds=["expert"], demos=a.demos)
     rows: list[dict[str, Any]] = []
     record = callbacks.LearningCurve.record

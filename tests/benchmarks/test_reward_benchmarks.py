@@ -136,6 +136,23 @@ def test_pusher_critic_scores_the_demonstrations_at_every_curve_point(inputs, tm
         ["0", "100", "200"]
 
 
+def test_pusher_critic_runs_a_visual_reward_and_the_bc_only_control(inputs, tmp_path):
+    """The harness on a classifier's reward (the demonstrations scored through it), and
+    its ``bc-only`` arm: the cloned actor evaluated with no RL step, so no curve point."""
+    out = _bench("pusher_critic.py", "--task", "pendulum", "--demos", inputs / "train.h5",
+                 "--steps", 100, "--every", 100, "--clone-steps", 20,
+                 "--reward", "visual-dense", "--classifier", inputs / "clf.pt",
+                 "--set", "policy_kwargs={net_arch: [16]}", "--out", tmp_path / "v")
+    assert "visual-dense" in (tmp_path / "v" / "config.json").read_text()
+    assert out.count("| 100 |") == 1, out
+    out = _bench("pusher_critic.py", "--task", "pendulum", "--demos", inputs / "train.h5",
+                 "--steps", 0, "--clone-steps", 20, "--reward", "constant",
+                 "--control", "bc-only", "--set", "policy_kwargs={net_arch: [16]}",
+                 "--out", tmp_path / "b")
+    assert (tmp_path / "b" / "model.zip").exists()
+    assert '"control": "bc-only"' in (tmp_path / "b" / "config.json").read_text()
+
+
 def test_report_stats_prints_scipys_and_the_reports_p_side_by_side():
     out = _bench("report_stats.py", "--n", 3, 7, "--repeat", 1)
     assert "| n | p (scipy) | p (report) | scipy [s] | report [s] | ratio |" in out
