@@ -98,6 +98,20 @@ def test_starts_are_drawn_per_episode_and_the_learner_acts_the_rest(paths):
     assert draws(0.0, [0, 0, 1]) == ([0] * 6, [task.episode_steps] * 6)
 
 
+def test_a_fading_share_moves_the_starts_to_the_tasks_own(paths):
+    """demo_start_fade N: the share falls linearly from its value at episode 0 to 0 at
+    episode N and stays there, so the draws after N are all the task's own starts; the
+    draws before N are the fixed share's wherever both start from a demonstration."""
+    task = get_task("pendulum")
+    env = DemoStarts(task.make_env(render=False), paths, 1.0, 30, [0, 0, 1], fade=4)
+    assert [env.share_at(e) for e in (0, 1, 2, 4, 9)] == [1.0, 0.75, 0.5, 0.0, 0.0]
+    fixed = DemoStarts(task.make_env(render=False), paths, 1.0, 30, [0, 0, 1])
+    faded = [env.reset()[1]["demo_start"] for _ in range(8)]
+    kept = [fixed.reset()[1]["demo_start"] for _ in range(8)]
+    assert faded[0] == kept[0] and faded[4:] == [0] * 4 and all(kept)
+    assert all(f in (0, k) for f, k in zip(faded, kept, strict=True))
+
+
 @pytest.mark.parametrize("keys, match", [
     ({"demo_start_share": 1.5}, r"demo_start_share must be a number in \[0, 1\], got 1.5"),
     ({"demo_start_share": "half"}, "demo_start_share must be a number"),
@@ -106,6 +120,10 @@ def test_starts_are_drawn_per_episode_and_the_learner_acts_the_rest(paths):
     ({"demo_start_share": 1, "demo_start_latest": 100},
      r"task 'pendulum' runs 100 steps\), got 100"),
     ({"demo_start_latest": 40}, "demo_start_share is 0 \\(none\\)"),
+    ({"demo_start_fade": 500}, "demo_start_fade places the demonstration starts"),
+    ({"demo_start_share": 1, "demo_start_fade": -1},
+     "demo_start_fade must be a whole number of episodes >= 0"),
+    ({"demo_start_share": 1, "demo_start_fade": 2.5}, "got 2.5"),
 ])
 def test_bad_start_keys_are_refused(keys, match):
     with pytest.raises(ConfigError, match=match):

@@ -15,9 +15,13 @@ give the starts: their successful episodes of the run's ``demo_kinds``):
 ``demo_start_share`` (the chance that a training episode starts from a demonstration state,
 drawn per episode from the run's seed and the episode's index; 0, the default, is off) and
 ``demo_start_latest`` (the latest step a start is replayed to, drawn uniformly from 1 to
-it; default the episode's length less the success window). The learning curve's and the
-test episodes always start from the task's own reset. A resumed run draws on from an
-episode index estimated from its steps (full-length episodes), not the one it stopped at.
+it; default the episode's length less the success window) and ``demo_start_fade`` (a
+reverse curriculum after Florensa et al. 2017: the share falls linearly from
+``demo_start_share`` at each env's first episode to 0 at its episode N, so that late in
+training the learner practises from the task's own start; 0, the default, keeps the share
+fixed). The learning curve's and the test episodes always start from the task's own reset.
+A resumed run draws on (and fades on) from an episode index estimated from its steps
+(full-length episodes), not the one it stopped at.
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ import numpy as np
 from visreward.errors import ConfigError, VisrewardError
 from visreward.tasks.base import SUCCESS_WINDOW, Task, flat_obs
 
-START_KEYS = ("demo_start_share", "demo_start_latest")
+START_KEYS = ("demo_start_share", "demo_start_latest", "demo_start_fade")
 """The keys of the demonstration starts."""
 
 
@@ -61,21 +65,26 @@ def start_paths(episodes: Sequence[Any]) -> tuple[StartPath, ...]:
                  and e.actions is not None)
 
 
-def start_settings(params: dict[str, Any], task: Task) -> tuple[float, int]:
-    """``(share, latest)`` from a run's keys, each refused unless in range."""
+def start_settings(params: dict[str, Any], task: Task) -> tuple[float, int, int]:
+    """``(share, latest, fade)`` from a run's keys, each refused unless in range."""
     share = params.get("demo_start_share", 0.0)
     if not isinstance(share, (int, float)) or isinstance(share, bool) or not 0 <= share <= 1:
         raise ConfigError(f"demo_start_share must be a number in [0, 1], got {share!r}")
-    if not share and "demo_start_latest" in params:
-        raise ConfigError("demo_start_latest places the demonstration starts, and "
-                          "demo_start_share is 0 (none): set demo_start_share > 0 or drop it")
+    placed = [k for k in ("demo_start_latest", "demo_start_fade") if k in params]
+    if not share and placed:
+        raise ConfigError(f"{placed[0]} places the demonstration starts, and "
+                          f"demo_start_share is 0 (none): set demo_start_share > 0 or drop it")
     top = task.episode_steps - 1
     latest = params.get("demo_start_latest", task.episode_steps - SUCCESS_WINDOW)
     if not isinstance(latest, int) or isinstance(latest, bool) or not 1 <= latest <= top:
         raise ConfigError(f"demo_start_latest must be an integer step in [1, {top}] "
                           f"(task {task.name!r} runs {task.episode_steps} steps), "
                           f"got {latest!r}")
-    return float(share), latest
+    fade = params.get("demo_start_fade", 0)
+    if not isinstance(fade, int) or isinstance(fade, bool) or fade < 0:
+        raise ConfigError(f"demo_start_fade must be a whole number of episodes >= 0 (0: the "
+                          f"share stays fixed), got {fade!r}")
+    return float(share), latest, fade
 
 
 def replay(env: gym.Env, path: StartPath, k: int) -> tuple[Any, dict[str, Any]]:
@@ -114,14 +123,21 @@ class DemoStarts(gym.Wrapper):
     """Starts a share of the episodes from demonstration states (the module docstring).
     Every reset first makes the task's own reset (so the env's random stream does not
     depend on the draws), then, where drawn, replays a path to a step drawn from 1 to
-    ``latest``; ``info["demo_start"]`` is that step (0 for the task's own start)."""
+    ``latest``; ``info["demo_start"]`` is that step (0 for the task's own start). With
+    ``fade`` N > 0 the share falls linearly to 0 at episode N."""
 
     def __init__(self, env: gym.Env, paths: Sequence[StartPath], share: float, latest: int,
-                 seed: int | list[int] = 0) -> None:
+                 seed: int | list[int] = 0, fade: int = 0) -> None:
         super().__init__(env)
         self.paths, self.share, self.latest = tuple(paths), float(share), int(latest)
-        self.seed = list(np.atleast_1d(seed))
+        self.seed, self.fade = list(np.atleast_1d(seed)), int(fade)
         self.episode = 0
+
+    def share_at(self, episode: int) -> float:
+        """The chance that episode ``episode`` starts from a demonstration state."""
+        if not self.fade:
+            return self.share
+        return self.share * max(0.0, 1.0 - episode / self.fade)
 
     def skip_start_draws(self, n: int) -> None:
         """The next reset draws as episode ``n`` (a resumed run's)."""
@@ -130,8 +146,9 @@ class DemoStarts(gym.Wrapper):
     def reset(self, **kwargs: Any) -> Any:
         obs, info = self.env.reset(**kwargs)
         rng = np.random.default_rng([*self.seed, self.episode])
+        share = self.share_at(self.episode)
         self.episode += 1
-        if rng.random() >= self.share:
+        if rng.random() >= share:
             return obs, {**info, "demo_start": 0}
         path = self.paths[int(rng.integers(len(self.paths)))]
         k = int(rng.integers(1, min(self.latest, len(path.actions)) + 1))

@@ -319,9 +319,9 @@ def load_classifier(spec: RunSpec, run_dir: Path | None = None) -> FrameClassifi
     return clf.warm_up()
 
 
-StartDraws = tuple[Sequence[StartPath], float, int, list[int]]
+StartDraws = tuple[Sequence[StartPath], float, int, list[int], int]
 """One env's :class:`~visreward.agents.demo_starts.DemoStarts` arguments after the env:
-paths, share, latest step, seed."""
+paths, share, latest step, seed, fade."""
 
 
 def env_factory(spec: RunSpec, render: bool | None = None,

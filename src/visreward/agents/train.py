@@ -131,7 +131,7 @@ def train_run(
     if torch_threads:
         engine.set_threads(torch_threads)  # before the engine's first import (XLA's flags)
     check_hyperparams(spec.algo, params, spec.engine)
-    start_share, _ = start_settings(params, task)
+    start_share, _, _ = start_settings(params, task)
     if torch_threads:
         torch.set_num_threads(torch_threads)
     # fail early on a bad checkpoint, before the run folder is made; its engine is built
@@ -185,11 +185,11 @@ def _check_control_recipe(spec: RunSpec, params: dict[str, Any],
 def _demo_starts(spec: RunSpec, params: dict[str, Any], task: Task,
                  learner_demos: LearnerDemos | None, n: int) -> list[StartDraws] | None:
     """Each env's demonstration starts (``demo_start_*``), or ``None`` when off."""
-    share, latest = start_settings(params, task)
+    share, latest, fade = start_settings(params, task)
     if not share:
         return None
     assert learner_demos is not None
-    return [(learner_demos.starts, share, latest, [spec.seed, i, 1]) for i in range(n)]
+    return [(learner_demos.starts, share, latest, [spec.seed, i, 1], fade) for i in range(n)]
 
 
 def _check_folder(spec: RunSpec, out: Path, resume: bool) -> dict[str, Any] | None:
