@@ -44,3 +44,5 @@ visual f-visual-dense 0 visual-dense
 visual f-visual-sparse 0 visual-sparse
 visual f-visual-dense-seed1 1 visual-dense
 oracle f-sparse 0 --steps 100000 --every 20000 --reward sparse
+oracle f-constant-seed2 2 --steps 100000 --every 20000 --reward constant
+visual f-visual-dense-seed2 2 visual-dense
