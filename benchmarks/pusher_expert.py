@@ -4,6 +4,7 @@
     .venv/bin/python benchmarks/pusher_expert.py --episodes 0 --physics    # physics only
     .venv/bin/python benchmarks/pusher_expert.py --episodes 100 --bar      # the earlier expert
     .venv/bin/python benchmarks/pusher_expert.py --episodes 40 --seed-base 0  # one seed set
+    .venv/bin/python benchmarks/pusher_expert.py --episodes 100 --seed-base 3000000 --run R
 
 Episodes are driven as :func:`visreward.demos.collect.record_episode` drives them (seeded
 reset, ``expert.reset(env.unwrapped, default_rng(seed))``), in ``make_env(render=False)``
@@ -216,20 +217,26 @@ def _static_push(m: Any, d: Any, qpos0: np.ndarray, q: np.ndarray, obj: int,
 
 
 def episode(task: Any, env: Any, seed: int, bar: bool = False,
-            corner: float | None = None) -> dict[str, Any]:
-    """One seeded expert episode (the registered expert, one ``corner`` of it, or
-    ``_BarPusher``) and its failure mode."""
+            corner: float | None = None, policy: Any = None) -> dict[str, Any]:
+    """One seeded episode of the registered expert, one ``corner`` of it, ``_BarPusher``
+    or a trained ``policy`` (deterministic), and its failure mode. ``aim``: the cosine
+    between the object's displacement over the 10 steps from the first contact and the
+    start's object-to-goal direction (1: pushed straight at the goal)."""
     u = env.unwrapped
     obj = u.model.body("object").id
     obs, _ = env.reset(seed=seed)
-    expert = _BarPusher() if bar else task.expert()
-    if corner is not None:
-        expert.corner = corner
-    expert.reset(u, np.random.default_rng(seed))
-    start, contact, measures = task.measure(env), None, []
+    if policy is None:
+        expert = _BarPusher() if bar else task.expert()
+        if corner is not None:
+            expert.corner = corner
+        expert.reset(u, np.random.default_rng(seed))
+    to_goal = u.data.body("goal").xpos[:2] - u.data.body("object").xpos[:2]
+    start, contact, measures, xy = task.measure(env), None, [], []
     for step in range(task.episode_steps):
-        obs, *_ = env.step(expert.act(u, obs))
+        act = expert.act(u, obs) if policy is None else policy.predict(obs, deterministic=True)[0]
+        obs, *_ = env.step(act)
         measures.append(task.measure(env))
+        xy.append(u.data.body("object").xpos[:2].copy())
         if contact is None and _touching(u, obj):
             contact = step + 1
     m = np.asarray(measures)
@@ -246,7 +253,28 @@ def episode(task: Any, env: Any, seed: int, bar: bool = False,
     else:
         mode = "slow"
     return {"seed": seed, "success": ok, "start": start, "final": final, "contact": contact,
-            "min": float(m.min()), "mode": mode}
+            "min": float(m.min()), "mode": mode, "aim": _aim(xy, contact, to_goal),
+            "speed": _push_speed(m, contact, u.dt)}
+
+
+def _push_speed(m: np.ndarray, contact: int | None, dt: float, steps: int = 30) -> float | None:
+    """How fast D_P falls over the ``steps`` from the first contact [m/s]; None without
+    contact or where fewer steps are left."""
+    if contact is None or contact + steps > len(m):
+        return None
+    return float((m[contact - 1] - m[contact - 1 + steps]) / (steps * dt))
+
+
+def _aim(xy: list[np.ndarray], contact: int | None, to_goal: np.ndarray) -> float | None:
+    """The cosine between the object's displacement over the 10 steps from ``contact`` and
+    ``to_goal``; None without contact or where it moved under 5 mm."""
+    if contact is None:
+        return None
+    i = contact - 1
+    moved = xy[min(i + 10, len(xy) - 1)] - xy[max(i - 1, 0)]
+    if np.linalg.norm(moved) < 0.005:
+        return None
+    return float(moved @ to_goal / (np.linalg.norm(moved) * np.linalg.norm(to_goal)))
 
 
 def report(name: str, rows: list[dict[str, Any]]) -> None:
@@ -260,6 +288,17 @@ def report(name: str, rows: list[dict[str, Any]]) -> None:
     if contacts:
         print(f"  first contact: step {min(contacts)} to {max(contacts)}, "
               f"median {int(np.median(contacts))}")
+    speeds = [r["speed"] for r in rows if r["speed"] is not None]
+    if speeds:
+        print(f"  push speed (D_P's fall over the 30 steps from the first contact): median "
+              f"{np.median(speeds):.3f} m/s, quartiles {np.percentile(speeds, 25):.3f}-"
+              f"{np.percentile(speeds, 75):.3f}")
+    for label, ok in (("successes", True), ("failures", False)):
+        aims = [r["aim"] for r in rows if r["success"] == ok and r["aim"] is not None]
+        if aims:
+            print(f"  {label}' aim (cosine of the first push to the goal): median "
+                  f"{np.median(aims):.2f}, under 0.7 in {sum(a < 0.7 for a in aims)} "
+                  f"of {len(aims)}")
     for lo, hi in ((0.17, 0.2), (0.2, 0.25), (0.25, 0.3), (0.3, 0.4)):
         sel = (start >= lo) & (start < hi)
         if sel.any():
@@ -391,6 +430,17 @@ def corner_choices(task: Any, seeds: range) -> None:
         print(f"  push direction {angle:6.1f} deg  corner {k:+.0f}  (seed {seed})")
 
 
+def _policy(run: str) -> Any:
+    """A run folder's final model (its spec names the algorithm and engine)."""
+    from pathlib import Path
+
+    from visreward.agents.spec import RunSpec, load_model
+    from visreward.io import read_json
+
+    spec = RunSpec.from_dict(read_json(Path(run) / "config.json")["spec"])
+    return load_model(spec.algo, Path(run) / "model.zip", spec.engine)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--episodes", type=int, default=100)
@@ -405,10 +455,13 @@ def main() -> None:
                         help="one seed set starting here instead of training and test seeds")
     parser.add_argument("--corner", type=float, choices=(1.0, -1.0), default=None,
                         help="PusherExpert pushing with this corner always")
+    parser.add_argument("--run", default=None, metavar="RUN",
+                        help="a trained run's final policy (deterministic) instead of the expert")
     parser.add_argument("--choices", type=int, default=0, metavar="N",
                         help="print the corner the expert chooses on seeds 1..N")
     args = parser.parse_args()
     task = get_task(args.task, threshold=args.threshold)
+    policy = _policy(args.run) if args.run else None
     if args.episodes:
         env = task.make_env(render=False)
         sets = (("training seeds", TRAIN_SEED), ("test seeds", TEST_SEED))
@@ -416,7 +469,7 @@ def main() -> None:
             sets = (("seeds", args.seed_base),)
         for name, base in sets:
             t0 = time.perf_counter()
-            rows = [episode(task, env, base + i, args.bar, args.corner)
+            rows = [episode(task, env, base + i, args.bar, args.corner, policy)
                     for i in range(args.episodes)]
             if args.verbose:
                 for r in rows:
