@@ -231,13 +231,14 @@ def episode(task: Any, env: Any, seed: int, bar: bool = False,
             expert.corner = corner
         expert.reset(u, np.random.default_rng(seed))
     to_goal = u.data.body("goal").xpos[:2] - u.data.body("object").xpos[:2]
-    start, contact, measures, xy = task.measure(env), None, [], []
+    start, contact, measures, xy, points = task.measure(env), None, [], [], []
     for step in range(task.episode_steps):
         act = expert.act(u, obs) if policy is None else policy.predict(obs, deterministic=True)[0]
         obs, *_ = env.step(act)
         measures.append(task.measure(env))
         xy.append(u.data.body("object").xpos[:2].copy())
-        if contact is None and _touching(u, obj):
+        points.append(_arm_contacts(u.model, u.data, obj))
+        if contact is None and points[-1]:
             contact = step + 1
     m = np.asarray(measures)
     ok = episode_success(m, task.threshold)
@@ -254,7 +255,8 @@ def episode(task: Any, env: Any, seed: int, bar: bool = False,
         mode = "slow"
     return {"seed": seed, "success": ok, "start": start, "final": final, "contact": contact,
             "min": float(m.min()), "mode": mode, "aim": _aim(xy, contact, to_goal),
-            "speed": _push_speed(m, contact, u.dt)}
+            "speed": _push_speed(m, contact, u.dt),
+            "points": None if contact is None else float(np.mean(points[contact - 1:][:30]))}
 
 
 def _push_speed(m: np.ndarray, contact: int | None, dt: float, steps: int = 30) -> float | None:
@@ -293,6 +295,10 @@ def report(name: str, rows: list[dict[str, Any]]) -> None:
         print(f"  push speed (D_P's fall over the 30 steps from the first contact): median "
               f"{np.median(speeds):.3f} m/s, quartiles {np.percentile(speeds, 25):.3f}-"
               f"{np.percentile(speeds, 75):.3f}")
+    points = [r["points"] for r in rows if r["points"] is not None]
+    if points:
+        print(f"  arm-object contact points over the 30 steps from the first contact: median "
+              f"{np.median(points):.1f} (the corner holds 6, a capsule alone 3)")
     for label, ok in (("successes", True), ("failures", False)):
         aims = [r["aim"] for r in rows if r["success"] == ok and r["aim"] is not None]
         if aims:
