@@ -18,6 +18,12 @@ with an arm-object contact, and a failure mode:
 - ``slow``: it moved more than half, but the episode ended before it arrived;
 - ``passed``: D_P fell below the threshold at some step, but not over the last 10 steps.
 
+``--run R`` puts a trained run's final policy (deterministic) in the expert's place, in
+``--task``'s physics (``pusher-close`` differs from ``pusher`` only in its camera). Each
+report also gives the push speed (how fast D_P falls over the 30 steps from the first
+contact), the arm-object contact points over those steps (the expert's corner holds about
+6, one capsule 3) and the aim (the cosine of the object's first motion to the goal).
+
 ``--physics`` poses the arm kinematically (IK, no stepping) with the wrist's cross bar
 pressed into the object at a range of penetrations, and reads the net contact force on the
 object's slide joints (``qfrc_constraint``); the object's steady speed under that force is
@@ -29,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -438,8 +445,6 @@ def corner_choices(task: Any, seeds: range) -> None:
 
 def _policy(run: str) -> Any:
     """A run folder's final model (its spec names the algorithm and engine)."""
-    from pathlib import Path
-
     from visreward.agents.spec import RunSpec, load_model
     from visreward.io import read_json
 
@@ -467,6 +472,8 @@ def main() -> None:
                         help="print the corner the expert chooses on seeds 1..N")
     args = parser.parse_args()
     task = get_task(args.task, threshold=args.threshold)
+    if args.run and not (Path(args.run) / "model.zip").is_file():
+        parser.error(f"--run {args.run!r} holds no finished run (model.zip, config.json)")
     policy = _policy(args.run) if args.run else None
     if args.episodes:
         env = task.make_env(render=False)
