@@ -13,9 +13,10 @@
 # reward got 14 / 15 / 12% on 100 test episodes, `constant` 0 / 2 / 0%, `bc-only` 1 / 1%.
 #
 # Arms: visual-dense (2P - 1), beside `constant` (the same recipe, -1 on every step) and
-# `bc-only` (the cloned actor, no RL step). Seeds 7-9: no choice used them. About 2 hours
-# on the 2 cores (demonstrations and classifier about 15 min, 6 runs of 100k steps at
-# 30-38 min each two at a time, 3 clones of 4 min).
+# `bc-only` (the cloned actor, no RL step). Seeds 7-9: no choice used them. Measured
+# 2026-12-24: 2 h 17 min on the 2 cores (demonstrations 2 min, the classifier 6.6 min, 6 runs
+# of 100k steps at 36-44 min each two at a time, 3 clones of 4.5 min); visual dense 15.0%
+# (10 / 21 / 14%), `constant` 0.3%, `bc-only` 2.0% (docs/results/robot/pusher/).
 name: robot-pusher
 tasks: [pusher-close]
 algorithms: [sac]
