@@ -46,6 +46,8 @@ from visreward.demos.collect import TEST_SEED, TRAIN_SEED
 from visreward.tasks import SUCCESS_WINDOW, episode_success, get_task
 from visreward.tasks.experts import _ExpertBase, _full_mass
 
+PUSH_STEPS = 30  # the push's window from the first contact: its speed and contact points
+
 
 def _segment_distance(point: np.ndarray, start: np.ndarray, end: np.ndarray) -> float:
     """Distance from ``point`` to the segment ``start``-``end``."""
@@ -204,10 +206,6 @@ def _arm_contacts(m: Any, d: Any, obj: int) -> int:
                and 0 not in (m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]))
 
 
-def _touching(u: Any, obj: int) -> bool:
-    return _arm_contacts(u.model, u.data, obj) > 0
-
-
 def _static_push(m: Any, d: Any, qpos0: np.ndarray, q: np.ndarray, obj: int,
                  direction: np.ndarray) -> tuple[float, int]:
     """The arm posed at joint angles ``q`` (the rest of the state ``qpos0``, at rest): the
@@ -263,15 +261,16 @@ def episode(task: Any, env: Any, seed: int, bar: bool = False,
     return {"seed": seed, "success": ok, "start": start, "final": final, "contact": contact,
             "min": float(m.min()), "mode": mode, "aim": _aim(xy, contact, to_goal),
             "speed": _push_speed(m, contact, u.dt),
-            "points": None if contact is None else float(np.mean(points[contact - 1:][:30]))}
+            "points": None if contact is None else float(np.mean(
+                points[contact - 1:contact - 1 + PUSH_STEPS]))}
 
 
-def _push_speed(m: np.ndarray, contact: int | None, dt: float, steps: int = 30) -> float | None:
-    """How fast D_P falls over the ``steps`` from the first contact [m/s]; None without
-    contact or where fewer steps are left."""
-    if contact is None or contact + steps > len(m):
+def _push_speed(m: np.ndarray, contact: int | None, dt: float) -> float | None:
+    """How fast D_P falls over the ``PUSH_STEPS`` from the first contact [m/s]; None
+    without contact or where fewer steps are left."""
+    if contact is None or contact + PUSH_STEPS > len(m):
         return None
-    return float((m[contact - 1] - m[contact - 1 + steps]) / (steps * dt))
+    return float((m[contact - 1] - m[contact - 1 + PUSH_STEPS]) / (PUSH_STEPS * dt))
 
 
 def _aim(xy: list[np.ndarray], contact: int | None, to_goal: np.ndarray) -> float | None:
@@ -299,13 +298,13 @@ def report(name: str, rows: list[dict[str, Any]]) -> None:
               f"median {int(np.median(contacts))}")
     speeds = [r["speed"] for r in rows if r["speed"] is not None]
     if speeds:
-        print(f"  push speed (D_P's fall over the 30 steps from the first contact): median "
-              f"{np.median(speeds):.3f} m/s, quartiles {np.percentile(speeds, 25):.3f}-"
+        print(f"  push speed (D_P's fall over the {PUSH_STEPS} steps from the first contact): "
+              f"median {np.median(speeds):.3f} m/s, quartiles {np.percentile(speeds, 25):.3f}-"
               f"{np.percentile(speeds, 75):.3f}")
     points = [r["points"] for r in rows if r["points"] is not None]
     if points:
-        print(f"  arm-object contact points over the 30 steps from the first contact: median "
-              f"{np.median(points):.1f} (the corner holds 6, a capsule alone 3)")
+        print(f"  arm-object contact points over the {PUSH_STEPS} steps from the first contact: "
+              f"median {np.median(points):.1f} (the corner holds 6, a capsule alone 3)")
     for label, ok in (("successes", True), ("failures", False)):
         aims = [r["aim"] for r in rows if r["success"] == ok and r["aim"] is not None]
         if aims:
