@@ -444,11 +444,9 @@ def corner_choices(task: Any, seeds: range) -> None:
 
 def _policy(run: str) -> Any:
     """A run folder's final model (its spec names the algorithm and engine)."""
-    from visreward.agents.spec import RunSpec, load_model
-    from visreward.io import read_json
+    from visreward.agents.spec import load_run
 
-    spec = RunSpec.from_dict(read_json(Path(run) / "config.json")["spec"])
-    return load_model(spec.algo, Path(run) / "model.zip", spec.engine)
+    return load_run(Path(run))[1]
 
 
 def main() -> None:
@@ -471,7 +469,7 @@ def main() -> None:
                         help="print the corner the expert chooses on seeds 1..N")
     args = parser.parse_args()
     task = get_task(args.task, threshold=args.threshold)
-    if args.run and not (Path(args.run) / "model.zip").is_file():
+    if args.run and not all((Path(args.run) / f).is_file() for f in ("model.zip", "config.json")):
         parser.error(f"--run {args.run!r} holds no finished run (model.zip, config.json)")
     policy = _policy(args.run) if args.run else None
     if args.episodes:

@@ -18,16 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
-from visreward.agents.spec import CURVE_SEED, RunSpec, env_factory, load_model
-from visreward.io import read_json
+from visreward.agents.spec import CURVE_SEED, env_factory, load_run
 from visreward.tasks import get_task
 
 
 def saturation(run: Path, episodes: int) -> dict[str, float]:
-    spec = RunSpec.from_dict(read_json(run / "config.json")["spec"])
+    spec, model = load_run(run)
     task = get_task(spec.task, threshold=spec.threshold)
     env = env_factory(spec, render=False)()
-    model = load_model(spec.algo, run / "model.zip", spec.engine)
     actions, finals = [], []
     for i in range(episodes):
         obs, _ = env.reset(seed=CURVE_SEED + i)

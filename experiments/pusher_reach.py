@@ -21,9 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from visreward.agents.spec import RunSpec, load_model
+from visreward.agents.spec import load_run
 from visreward.demos.collect import episode_policy
-from visreward.io import read_json
 from visreward.tasks import get_task
 
 TEST_SEED = 1_000_000
@@ -58,8 +57,7 @@ def distances(task: Any, policy: Callable[[Any, int], Act], episodes: int) -> np
 
 def _run(run: Path) -> Callable[[Any, int], Act]:
     """A trained run's deterministic action."""
-    spec = RunSpec.from_dict(read_json(run / "config.json")["spec"])
-    model = load_model(spec.algo, run / "model.zip", spec.engine)
+    _, model = load_run(run)
     return lambda env, seed: lambda e, o: model.predict(o, deterministic=True)[0]
 
 

@@ -17,9 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from visreward.agents.demo_starts import replay, start_paths
-from visreward.agents.spec import RunSpec, load_model
+from visreward.agents.spec import load_run
 from visreward.demos.dataset import load_dataset
-from visreward.io import read_json
 from visreward.tasks import episode_success, get_task
 
 
@@ -30,8 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--steps", type=int, nargs="+", default=[0, 1, 2, 5, 10, 20])
     p.add_argument("--episodes", type=int, default=20, help="demonstrations used")
     a = p.parse_args(argv)
-    spec = RunSpec.from_dict(read_json(a.run / "config.json")["spec"])
-    model = load_model(spec.algo, a.run / "model.zip", spec.engine)
+    spec, model = load_run(a.run)
     task = get_task(spec.task)
     paths = start_paths(load_dataset(a.demos).episodes)[: a.episodes]
     env = task.make_env(render=False)

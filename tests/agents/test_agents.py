@@ -9,7 +9,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from visreward.agents import RunSpec, hyperparams, parse_overrides
 from visreward.agents.evaluate import evaluate_run
-from visreward.agents.spec import env_factory
+from visreward.agents.spec import env_factory, load_run
 from visreward.agents.train import train_run
 from visreward.cli import main
 from visreward.errors import ConfigError, UnknownNameError
@@ -46,6 +46,11 @@ def test_oracle_train_and_evaluate(tmp_path, algo, reward):
     ev = evaluate_run(out, episodes=2, progress=False)
     assert 0.0 <= ev["success_rate"] <= 1.0 and 1 <= ev["mean_episode_length"] <= 100
     assert json.loads((out / "eval.json").read_text())["episodes"] == 2
+    spec, model = load_run(out)
+    assert spec == tiny_spec(algo, reward) and type(model).__name__.endswith(algo.upper())
+    (out / "model.zip").rename(out / "moved.zip")  # a run folder without its model
+    with pytest.raises(ConfigError, match="holds no finished run"):
+        load_run(out)
 
 
 def test_fetch_dict_observations_are_flattened(tmp_path):

@@ -24,13 +24,12 @@ from tqdm import tqdm
 from visreward.agents.episodes import run_test_episode
 from visreward.agents.spec import (
     TEST_EPISODE_SEED,
-    RunSpec,
     env_factory,
     load_classifier,
-    load_model,
+    load_run,
 )
 from visreward.errors import ConfigError
-from visreward.io import read_json, write_json_atomic
+from visreward.io import write_json_atomic
 from visreward.provenance import provenance
 from visreward.rewards import RewardSpec, VisualReward, get_reward, reward_specs
 from visreward.tasks import episode_length, episode_success, get_task
@@ -69,9 +68,7 @@ def evaluate_run(
     run_dir = Path(run_dir)
     if not isinstance(episodes, int) or episodes < 1:
         raise ConfigError(f"episodes must be a positive integer, got {episodes!r}")
-    if not (run_dir / "model.zip").exists() or not (run_dir / "config.json").exists():
-        raise ConfigError(f"{str(run_dir)!r} holds no finished run (model.zip, config.json)")
-    spec = RunSpec.from_dict(read_json(run_dir / "config.json")["spec"])
+    spec, model = load_run(run_dir)
     task = get_task(spec.task, threshold=spec.threshold)
     reward = get_reward(spec.reward)
     classifier = load_classifier(spec, run_dir)  # a refining run's final version
@@ -80,7 +77,6 @@ def evaluate_run(
         assert classifier is not None
         env = VisualReward(env, classifier, reward)
     threshold = None if classifier is None else classifier.threshold
-    model = load_model(spec.algo, run_dir / "model.zip", spec.engine)
     succ, lens = [], []
     returns: dict[str, list[float]] = {}
     step_time, steps = 0.0, 0
