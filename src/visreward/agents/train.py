@@ -111,6 +111,7 @@ def train_run(
     demos: str | None = None,
     on_curve: CurveHook | None = None,
     interveners: Sequence[Intervener] | None = None,
+    clone_cache: Path | None = None,
 ) -> dict[str, Any]:
     """Train ``spec`` into folder ``out``; with ``resume``, continue from its newest sound
     checkpoint (or from its final model, when ``spec.steps`` grew past a finished run).
@@ -122,7 +123,9 @@ def train_run(
     training stops there, and ``train.json`` says ``stopped_early`` (a pruned tuning trial).
     ``interveners``: one per env, who may take over its episodes (a person's, see
     :mod:`visreward.agents.interventions`); by default the scripted expert of the
-    ``intervene_*`` keys, if any.
+    ``intervene_*`` keys, if any. ``clone_cache``: a folder where the actor cloned by
+    ``bc_pretrain_steps`` is stored and found again by the runs that would clone it
+    identically (:mod:`visreward.agents.clone_cache`; a study's runs share one).
     """
     out = Path(out)
     task = get_task(spec.task, threshold=spec.threshold)
@@ -152,7 +155,7 @@ def train_run(
     ensure_dir(out, "run folder")
     with FolderLock(out, "run folder", wait=lock_wait):
         return _train_locked(spec, out, params, classifier, resume, n_envs, verbose, command,
-                             refining, on_curve, learner_demos, interveners)
+                             refining, on_curve, learner_demos, interveners, clone_cache)
 
 
 def _check_needs_demos(spec: RunSpec, params: dict[str, Any],
@@ -258,7 +261,8 @@ def _refinement_callback(spec: RunSpec, refining: RefinementSetup | None, out: P
 
 def _model(spec: RunSpec, out: Path, params: dict[str, Any], venv: Any, resume: bool,
            verbose: int, refiner: RefinementCallback | None,
-           learner_demos: LearnerDemos | None) -> tuple[Any, int, float]:
+           learner_demos: LearnerDemos | None,
+           clone_cache: Path | None = None) -> tuple[Any, int, float]:
     """``(model, start_steps, prior_wall_s)``: resumed from the newest sound checkpoint
     (its curve and health rows past it dropped), else built afresh (``prior_wall_s``: the
     seconds its actor's behaviour cloning and its critic's fit took, if any)."""
@@ -291,12 +295,11 @@ def _model(spec: RunSpec, out: Path, params: dict[str, Any], venv: Any, resume: 
         attach_demos(model, learner_demos.transitions, learner_demos.rewards)
     cloned_s = 0.0  # the cloning (and fit) is part of the run's wall time and time to skill
     if params.get("bc_pretrain_steps"):
-        from visreward.agents.bc import clone_actor
+        from visreward.agents.clone_cache import cached_clone
 
-        t0 = time.perf_counter()
-        stats = clone_actor(model, int(params["bc_pretrain_steps"]), spec.seed)
-        cloned_s = time.perf_counter() - t0
-        write_json_atomic(out / "bc_pretrain.json", {**stats, "wall_s": round(cloned_s, 2)})
+        stats = cached_clone(model, int(params["bc_pretrain_steps"]), spec.seed, clone_cache)
+        cloned_s = float(stats["wall_s"])
+        write_json_atomic(out / "bc_pretrain.json", stats)
     if params.get("critic_pretrain_steps"):
         from visreward.agents.bc import pretrain_critic
 
@@ -336,6 +339,7 @@ def _train_locked(
     on_curve: CurveHook | None = None,
     learner_demos: LearnerDemos | None = None,
     interveners: Sequence[Intervener] | None = None,
+    clone_cache: Path | None = None,
 ) -> dict[str, Any]:
     task = get_task(spec.task, threshold=spec.threshold)
     finished = _check_folder(spec, out, resume)
@@ -355,7 +359,7 @@ def _train_locked(
                         reward_scale=reward_scale, interveners=interveners, starts=starts)
     refiner = _refinement_callback(spec, refining, out, reward_scale, learner_demos)
     model, start_steps, prior_wall = _model(spec, out, params, venv, resume, verbose, refiner,
-                                            learner_demos)
+                                            learner_demos, clone_cache)
     if interveners is not None:  # a resumed run's interventions go on where they were
         venv.env_method("skip_episodes", start_steps // (n * task.episode_steps))
     if starts is not None:

@@ -9,6 +9,10 @@ from typing import Any
 
 from visreward.study.work import RunItem
 
+CLONES = "clones"
+"""The folder of a study where its runs share their cloned actors
+(:mod:`visreward.agents.clone_cache`)."""
+
 
 def _locked(run_dir: Path, wait: float) -> Any:
     """The run folder's lock; when another process holds it, say so, then wait for it."""
@@ -49,7 +53,8 @@ def execute_run(item: RunItem) -> dict[str, Any]:
                 done.rename(run_dir / f"result.json.damaged-{time.strftime('%Y%m%d-%H%M%S')}")
         (run_dir / "failed.json").unlink(missing_ok=True)
         try:
-            train = train_run(spec, run_dir, resume=True, demos=item.demos)
+            clones = None if item.root is None else Path(item.root) / CLONES
+            train = train_run(spec, run_dir, resume=True, demos=item.demos, clone_cache=clones)
             ev = evaluate_run(run_dir, item.eval_episodes, progress=False)
         except Exception as exc:
             from visreward.study.store import Store
