@@ -323,7 +323,9 @@ def test_the_bc_settings_change_the_actor_update_as_documented(demos, algo):
     term to the loss and moves the actor elsewhere; the Q-filter (which drops the
     demonstration rows the critic rates below the actor's own actions) shrinks the term;
     bc_decay_steps 1000 makes weight 50 at step 500 the update of weight 25, and at step
-    1000 and after the update of weight 0. The critic's update is the same under all."""
+    1000 and after the update of weight 0; bc_on_mean clones SAC's mean action, not its
+    sample: a smaller term (no spread in it) and another actor, and TD3's update unchanged.
+    The critic's update is the same under all."""
     import jax
     import sbx
 
@@ -345,9 +347,10 @@ def test_the_bc_settings_change_the_actor_update_as_documented(demos, algo):
             model.ent_coef_state = ent
         return loss, params[:n_actor], params[n_actor:]
 
-    def with_bc(weight, qfilter=False, decay=0, at=None):
+    def with_bc(weight, qfilter=False, decay=0, at=None, on_mean=False):
         def train():
             model.bc_weight, model.bc_qfilter, model.bc_decay_steps = weight, qfilter, decay
+            model.bc_on_mean = on_mean
             model.num_timesteps = now if at is None else at
             model.train(gradient_steps=steps, batch_size=32)
         return update(train)
@@ -367,7 +370,12 @@ def test_the_bc_settings_change_the_actor_update_as_documented(demos, algo):
     for at in (1000, 5000):
         done = with_bc(50.0, decay=1000, at=at)
         assert done[0] == pytest.approx(plain[0], rel=1e-6) and gap(done[1], plain[1]) < 1e-6
-    for _, _, critic in (zero, bc, filtered, half_decayed):
+    mean = with_bc(50.0, on_mean=True)
+    if algo == "sac":
+        assert plain[0] < mean[0] < bc[0] and gap(mean[1], bc[1]) > 1e-6
+    else:
+        assert mean[0] == pytest.approx(bc[0], rel=1e-6) and gap(mean[1], bc[1]) < 1e-6
+    for _, _, critic in (zero, bc, filtered, half_decayed, mean):
         assert gap(critic, plain[2]) < 1e-6
 
 

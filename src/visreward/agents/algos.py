@@ -32,13 +32,15 @@ ACTION_NOISE: dict[str, Any] = {
 INTERVENE_KEYS = ("intervene_episodes", "intervene_share", "intervene_after")
 """Interventions as in HIL-SERL (:mod:`visreward.agents.interventions`)."""
 _OWN_KEYS = {"n_envs", "vec_env", "action_noise", "action_noise_std", "reward_scale",
-             "bc_weight", "bc_qfilter", "bc_decay_steps", "bc_pretrain_steps",
+             "bc_weight", "bc_qfilter", "bc_decay_steps", "bc_on_mean", "bc_pretrain_steps",
              "critic_pretrain_steps", *INTERVENE_KEYS, *START_KEYS}
 """``reward_scale``: the training rewards are multiplied by it (not the learning curve's
 oracle returns, nor the evaluation's). ``bc_weight`` (> 0) and ``bc_qfilter``: a
 behaviour-cloning term on the demonstration rows of the actor's batch (SAC, TD3 on SBX, with
 ``demo_ratio`` > 0; :mod:`visreward.agents.bc`); ``bc_decay_steps``: its weight falls
-linearly to 0 at that step (0: it stays). ``bc_pretrain_steps``: gradient steps of
+linearly to 0 at that step (0: it stays); ``bc_on_mean``: the term compares the actor's
+mean action (SAC's mode), not its sample, so that it leaves the spread to SAC's entropy
+term. ``bc_pretrain_steps``: gradient steps of
 behaviour cloning on the demonstrations before RL (the same engine and algorithm).
 ``critic_pretrain_steps``: updates of the critic on the demonstrations alone after that
 (SAC on SBX; :func:`visreward.agents.bc.pretrain_critic`).
@@ -46,7 +48,7 @@ behaviour cloning on the demonstrations before RL (the same engine and algorithm
 (:mod:`visreward.agents.interventions`; off-policy runs with ``demo_ratio`` > 0).
 ``demo_start_*``: some training episodes start from demonstration states
 (:mod:`visreward.agents.demo_starts`; runs with ``demo_ratio`` > 0)."""
-BC_KEYS = ("bc_weight", "bc_qfilter", "bc_decay_steps")
+BC_KEYS = ("bc_weight", "bc_qfilter", "bc_decay_steps", "bc_on_mean")
 """The keys of the BC term (attributes of the model, saved with it); a run with no BC term
 (a control) has none of them."""
 BC_ALGOS = ("sac", "td3")
@@ -144,20 +146,22 @@ def _check_bc(algo: str, params: dict[str, Any], engine: str, alone: bool = Fals
     if not isinstance(w, (int, float)) or isinstance(w, bool) or w < 0:
         raise ConfigError(f"bc_weight must be a number >= 0, got {w!r}")
     has_term = w or (alone and "bc_weight" not in params)  # alone: an entry may give it
-    q = params.get("bc_qfilter", False)
-    if not isinstance(q, bool):
-        raise ConfigError(f"bc_qfilter must be true or false, got {q!r}")
-    if q and not has_term:
-        raise ConfigError("bc_qfilter filters the BC term, and bc_weight is 0 (no BC term): "
-                          "set bc_weight > 0 or drop bc_qfilter")
+    for key, what in (("bc_qfilter", "filters"), ("bc_on_mean", "shapes")):
+        flag = params.get(key, False)
+        if not isinstance(flag, bool):
+            raise ConfigError(f"{key} must be true or false, got {flag!r}")
+        if flag and not has_term:
+            raise ConfigError(f"{key} {what} the BC term, and bc_weight is 0 (no BC term): "
+                              f"set bc_weight > 0 or drop {key}")
+    q = params.get("bc_qfilter", False) or params.get("bc_on_mean", False)
     d = _count(params, "bc_decay_steps")
     if d and not has_term:
         raise ConfigError(f"bc_decay_steps={d} decays the BC term, and bc_weight is 0 (no BC "
                           f"term): set bc_weight > 0 or drop bc_decay_steps")
     n = _count(params, "bc_pretrain_steps")
     if (w or q or d or n) and (engine != "sbx" or algo not in BC_ALGOS):
-        raise ConfigError(f"bc_weight, bc_qfilter, bc_decay_steps and bc_pretrain_steps are "
-                          f"implemented for "
+        raise ConfigError(f"bc_weight, bc_qfilter, bc_decay_steps, bc_on_mean and "
+                          f"bc_pretrain_steps are implemented for "
                           f"{' and '.join(BC_ALGOS)} on engine 'sbx', not {algo} on {engine!r}")
     c = _count(params, "critic_pretrain_steps")
     if c and (engine != "sbx" or algo != "sac"):

@@ -16,7 +16,9 @@ its two terms, so that ``bc_weight`` keeps its meaning whatever the reward's sca
 
 Hyperparameter keys (visreward's own, see :mod:`visreward.agents.algos`): ``bc_weight``
 (> 0 selects :class:`BCSAC` or :class:`BCTD3`; SAC or TD3 on the ``sbx`` engine, with
-``demo_ratio`` > 0), ``bc_qfilter`` (bool) and ``bc_decay_steps`` (0: the weight stays
+``demo_ratio`` > 0), ``bc_qfilter`` (bool), ``bc_on_mean`` (bool: SAC's ``a`` above is the
+actor's mean action, its mode, rather than its sample; TD3's actor is deterministic, so
+there it changes nothing) and ``bc_decay_steps`` (0: the weight stays
 ``bc_weight``; N > 0: it falls linearly from ``bc_weight`` at step 0 to 0 at step N and
 stays 0, so that what the actor learns after step N comes from the critic, that is from
 the reward, alone). :func:`bc_weight_at` is the schedule.
@@ -183,6 +185,7 @@ class _WithBC:
     bc_weight: float = 0.0
     bc_qfilter: bool = False
     bc_decay_steps: int = 0
+    bc_on_mean: bool = False
     num_timesteps: int
     replay_buffer: Any
 
@@ -192,7 +195,8 @@ class _WithBC:
         weight = jnp.float32(bc_weight_at(self.bc_weight, int(self.bc_decay_steps),
                                           int(self.num_timesteps)))
         loop = partial(type(self)._bc_train, n_demo=n_demo,  # type: ignore[attr-defined]
-                       bc_weight=weight, qfilter=bool(self.bc_qfilter))
+                       bc_weight=weight, qfilter=bool(self.bc_qfilter),
+                       on_mean=bool(self.bc_on_mean))
         self.__dict__["_train"] = loop  # shadows the class's loop for this call
         try:
             super().train(gradient_steps, batch_size)  # type: ignore[misc]
@@ -205,10 +209,11 @@ class BCSAC(_WithBC, SAC):
     docstring)."""
 
     @staticmethod
-    @partial(jax.jit, static_argnames=["n_demo", "qfilter"])
+    @partial(jax.jit, static_argnames=["n_demo", "qfilter", "on_mean"])
     def update_actor_bc(actor_state: Any, qf_state: Any, ent_coef_state: Any,
                         observations: jax.Array, actions: jax.Array, key: jax.Array,
-                        n_demo: int, bc_weight: jax.Array, qfilter: bool) -> Any:
+                        n_demo: int, bc_weight: jax.Array, qfilter: bool,
+                        on_mean: bool = False) -> Any:
         key, dropout_key, noise_key = jax.random.split(key, 3)
         q_min = _min_q(qf_state, dropout_key)
 
@@ -219,7 +224,8 @@ class BCSAC(_WithBC, SAC):
             min_qf_pi = q_min(observations, pi)
             ent_coef_value = ent_coef_state.apply_fn({"params": ent_coef_state.params})
             loss = (ent_coef_value * log_prob - min_qf_pi).mean()
-            bc = _bc_term(q_min, observations, actions, pi, min_qf_pi, n_demo, bc_weight,
+            cloned = dist.mode() if on_mean else pi  # on the mean: the spread left to alpha
+            bc = _bc_term(q_min, observations, actions, cloned, min_qf_pi, n_demo, bc_weight,
                           qfilter)
             return loss + bc, -log_prob.mean()
 
@@ -230,11 +236,11 @@ class BCSAC(_WithBC, SAC):
 
     @classmethod
     @partial(jax.jit, static_argnames=["cls", "gradient_steps", "policy_delay",
-                                       "policy_delay_offset", "n_demo", "qfilter"])
+                                       "policy_delay_offset", "n_demo", "qfilter", "on_mean"])
     def _bc_train(cls, tau: float, target_entropy: Any, gradient_steps: int, data: Any,
                   policy_delay: int, policy_delay_offset: int, qf_state: Any, actor_state: Any,
                   ent_coef_state: Any, key: jax.Array, *, n_demo: int, bc_weight: jax.Array,
-                  qfilter: bool) -> Any:
+                  qfilter: bool, on_mean: bool = False) -> Any:
         """SBX SAC's ``_train`` (the same loop of critic, target and delayed actor updates
         over the batches of ``data``), the actor's update with the BC term."""
         batch_size = data.observations.shape[0] // gradient_steps
@@ -258,7 +264,8 @@ class BCSAC(_WithBC, SAC):
             def actor_step(operand: Any) -> Any:
                 a_state, q_state, e_state, k = operand
                 a_state, q_state, a_loss, k, entropy = cls.update_actor_bc(
-                    a_state, q_state, e_state, obs, act, k, n_demo, bc_weight, qfilter)
+                    a_state, q_state, e_state, obs, act, k, n_demo, bc_weight, qfilter,
+                    on_mean)
                 e_state, e_loss = cls.update_temperature(target_entropy, e_state, entropy)
                 return a_state, q_state, e_state, a_loss, e_loss, k
 
@@ -306,13 +313,15 @@ class BCTD3(_WithBC, TD3):
 
     @classmethod
     @partial(jax.jit, static_argnames=["cls", "gradient_steps", "policy_delay",
-                                       "policy_delay_offset", "n_demo", "qfilter"])
+                                       "policy_delay_offset", "n_demo", "qfilter", "on_mean"])
     def _bc_train(cls, tau: float, gradient_steps: int, data: Any, policy_delay: int,
                   policy_delay_offset: int, target_policy_noise: float,
                   target_noise_clip: float, qf_state: Any, actor_state: Any, key: jax.Array,
-                  *, n_demo: int, bc_weight: jax.Array, qfilter: bool) -> Any:
+                  *, n_demo: int, bc_weight: jax.Array, qfilter: bool,
+                  on_mean: bool = False) -> Any:
         """SBX TD3's ``_train`` (critic, target and delayed actor updates over the batches
-        of ``data``), the actor's update with the BC term."""
+        of ``data``), the actor's update with the BC term (``on_mean``: the actor is
+        deterministic, its action is its mean)."""
         batch_size = data.observations.shape[0] // gradient_steps
         zero = jnp.array(0.0)
         carry = {"actor_state": actor_state, "qf_state": qf_state, "key": key,
