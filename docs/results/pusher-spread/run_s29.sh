@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Issue 33, session 29: F's recipe (docs/results/pusher.md, sessions 26-27) with more
-# updates per environment step (`gradient_steps`, the update-to-data ratio), the visual
-# dense reward through pusher-close and the session-27 classifier, 100k steps, each run on
-# one core and scored on 100 test episodes. Inputs: run_s27.sh's (studies/s27/close and
+# Issue 33, session 29: F's recipe (docs/results/pusher.md, sessions 26-27) with the changes
+# given as --set (bc_on_mean, ent_coef, gradient_steps), the visual dense reward through
+# pusher-close and the session-27 classifier (or --reward constant, the control), 100k
+# steps, each run on one core and scored on 100 test episodes. Inputs: run_s27.sh's (studies/s27/close and
 # studies/pcrit/pusher-train.h5). Usage: run_s29.sh NAME SEED CORE REWARD [--set K=V ...]
 set -eu
 cd "$(dirname "$0")/../../.."
