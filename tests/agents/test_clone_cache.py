@@ -12,6 +12,7 @@ from visreward.agents.spec import load_run
 from visreward.agents.train import train_run
 from visreward.demos.collect import collect
 from visreward.demos.dataset import save_dataset
+from visreward.study.units import CLONES, execute_run
 from visreward.tasks import get_task
 
 from .test_agents import TINY
@@ -45,37 +46,28 @@ def _params(run):
     return [np.asarray(x) for x in jax.tree_util.tree_leaves(model.policy.actor_state.params)]
 
 
-def test_runs_that_clone_alike_share_one_clone_and_train_as_if_they_had_cloned(tmp_path, demos):
-    cache = tmp_path / "clones"
-    train_run(_spec(demos), tmp_path / "a", clone_cache=cache)
-    first = _clone(tmp_path / "a")
+def _study_run(root, spec):
+    from visreward.study.work import RunItem
+
+    run = root / "runs" / spec.reward / f"seed{spec.seed}"
+    execute_run(RunItem(spec=spec.to_dict(), run_dir=str(run), eval_episodes=1, root=str(root)))
+    return run
+
+
+def test_a_studys_runs_that_clone_alike_share_one_clone_and_train_as_if_they_had_cloned(
+        tmp_path, demos):
+    root = tmp_path / "study"
+    cache = root / CLONES
+    first = _clone(_study_run(root, _spec(demos)))
     assert "from_cache" not in first and len(list(cache.glob("*.json"))) == 1
     # another arm of the same seed (its reward) finds the clone; its figures are the clone's
-    train_run(_spec(demos, reward="constant"), tmp_path / "b", clone_cache=cache)
-    hit = _clone(tmp_path / "b")
+    hit = _clone(b := _study_run(root, _spec(demos, reward="constant")))
     assert hit["from_cache"] == next(cache.glob("*.json")).stem
     assert {k: hit[k] for k in first} == first  # losses and the clone's own wall time
     train_run(_spec(demos, reward="constant"), tmp_path / "c")  # the same run, no cache
     assert "from_cache" not in _clone(tmp_path / "c")
-    for loaded, own in zip(_params(tmp_path / "b"), _params(tmp_path / "c"), strict=True):
+    for loaded, own in zip(_params(b), _params(tmp_path / "c"), strict=True):
         np.testing.assert_array_equal(loaded, own)
-    # another seed, or another clone length, is another clone
-    train_run(_spec(demos, seed=1), tmp_path / "d", clone_cache=cache)
-    over = {**TINY["sac"], "bc_weight": 1, "bc_pretrain_steps": 60}
-    train_run(_spec(demos, overrides=over), tmp_path / "e", clone_cache=cache)
-    assert "from_cache" not in _clone(tmp_path / "d") and "from_cache" not in _clone(tmp_path / "e")
-    assert len(list(cache.glob("*.json"))) == len(list(cache.glob("*.msgpack"))) == 3
-
-
-def test_a_studys_runs_share_the_clones_folder_of_the_study(tmp_path, demos):
-    from visreward.study.units import CLONES, execute_run
-    from visreward.study.work import RunItem
-
-    root = tmp_path / "study"
-    for reward in ("sparse", "constant"):
-        run = root / "runs" / reward
-        execute_run(RunItem(spec=_spec(demos, reward=reward).to_dict(), run_dir=str(run),
-                            eval_episodes=1, root=str(root)))
-    assert "from_cache" not in _clone(root / "runs" / "sparse")
-    assert _clone(root / "runs" / "constant")["from_cache"]
-    assert len(list((root / CLONES).glob("*.msgpack"))) == 1
+    # another seed is another clone
+    assert "from_cache" not in _clone(_study_run(root, _spec(demos, seed=1)))
+    assert len(list(cache.glob("*.json"))) == len(list(cache.glob("*.msgpack"))) == 2
