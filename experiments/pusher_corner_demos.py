@@ -6,7 +6,8 @@ IK cost), and the choice is half +1 and half -1, interleaved over the push direc
 two different poses, and a clone of them (a Gaussian policy's mean) averages the two. This
 records ``--episodes`` expert episodes of ``pusher`` (seeds from ``--seed``) with
 ``PusherExpert(corner=C)``, the same expert held to one corner, as a dataset of the task
-``pusher`` (its ``config`` records the corner).
+``pusher`` (or ``--task pusher-close``: the same episodes through that view's camera, for a
+visual reward's learner; its ``config`` records the corner).
 
     .venv/bin/python experiments/pusher_corner_demos.py --corner 1 --episodes 200 --out D.h5
 """
@@ -28,9 +29,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--corner", type=float, choices=(1.0, -1.0), required=True)
     p.add_argument("--episodes", type=int, default=200)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--task", default="pusher", choices=("pusher", "pusher-close"))
     p.add_argument("--out", required=True)
     a = p.parse_args(argv)
-    task = dataclasses.replace(get_task("pusher"), expert=partial(PusherExpert, corner=a.corner))
+    task = dataclasses.replace(get_task(a.task), expert=partial(PusherExpert, corner=a.corner))
     ds = collect(task, a.episodes, seed=a.seed, workers=1)  # in this process: its expert
     ds = dataclasses.replace(ds, config={**ds.config, "pusher_corner": a.corner})
     save_dataset(ds, a.out)
