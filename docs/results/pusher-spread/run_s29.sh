@@ -9,9 +9,11 @@ cd "$(dirname "$0")/../../.."
 out=${OUT:-studies/s29}
 name=$1 seed=$2 core=$3 reward=$4; shift 4
 C=studies/s27/close
+clf=()  # a visual reward's classifier; an oracle reward or the control takes none
+case $reward in visual-*) clf=(--classifier $C/rich6/pusher-close-tcnn.pt) ;; esac
 mkdir -p $out
 taskset -c $core .venv/bin/python experiments/pusher_critic.py --task pusher-close \
-  --demos $C/learner200.h5 --classifier $C/rich6/pusher-close-tcnn.pt \
+  --demos $C/learner200.h5 "${clf[@]}" \
   --clone-steps 100000 --no-qfilter --set ent_coef=0.001 --set demo_start_share=0.75 \
   --set demo_start_latest=40 --reward $reward --seed $seed --steps 100000 --every 25000 \
   "$@" --out $out/$name > $out/$name.log 2>&1
