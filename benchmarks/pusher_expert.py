@@ -43,6 +43,7 @@ import mujoco
 import numpy as np
 
 from visreward.demos.collect import TEST_SEED, TRAIN_SEED
+from visreward.errors import ConfigError
 from visreward.tasks import SUCCESS_WINDOW, episode_success, get_task
 from visreward.tasks.experts import _ExpertBase, _full_mass
 
@@ -469,9 +470,10 @@ def main() -> None:
                         help="print the corner the expert chooses on seeds 1..N")
     args = parser.parse_args()
     task = get_task(args.task, threshold=args.threshold)
-    if args.run and not all((Path(args.run) / f).is_file() for f in ("model.zip", "config.json")):
-        parser.error(f"--run {args.run!r} holds no finished run (model.zip, config.json)")
-    policy = _policy(args.run) if args.run else None
+    try:  # before any work: load_run refuses a folder that holds no finished run
+        policy = _policy(args.run) if args.run else None
+    except ConfigError as exc:
+        parser.error(f"--run: {exc}")
     if args.episodes:
         env = task.make_env(render=False)
         sets = (("training seeds", TRAIN_SEED), ("test seeds", TEST_SEED))

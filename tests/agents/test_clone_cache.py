@@ -1,7 +1,6 @@
 """The clone cache (visreward.agents.clone_cache): real Pendulum demonstrations, real SBX
 runs at tiny budgets. A loaded clone trains, bit for bit, what the run's own cloning would."""
 
-import importlib.util
 import json
 
 import numpy as np
@@ -16,9 +15,9 @@ from visreward.study.units import CLONES, execute_run
 from visreward.tasks import get_task
 
 from .test_agents import TINY
+from .test_demo_buffer import needs_sbx
 
-pytestmark = pytest.mark.skipif(importlib.util.find_spec("sbx") is None,
-                                reason="the sbx engine is installed by scripts/setup.sh")
+pytestmark = needs_sbx
 
 
 @pytest.fixture(scope="module")

@@ -153,13 +153,13 @@ def _check_bc(algo: str, params: dict[str, Any], engine: str, alone: bool = Fals
         if flag and not has_term:
             raise ConfigError(f"{key} {what} the BC term, and bc_weight is 0 (no BC term): "
                               f"set bc_weight > 0 or drop {key}")
-    q = params.get("bc_qfilter", False) or params.get("bc_on_mean", False)
+    flags = params.get("bc_qfilter", False) or params.get("bc_on_mean", False)
     d = _count(params, "bc_decay_steps")
     if d and not has_term:
         raise ConfigError(f"bc_decay_steps={d} decays the BC term, and bc_weight is 0 (no BC "
                           f"term): set bc_weight > 0 or drop bc_decay_steps")
     n = _count(params, "bc_pretrain_steps")
-    if (w or q or d or n) and (engine != "sbx" or algo not in BC_ALGOS):
+    if (w or flags or d or n) and (engine != "sbx" or algo not in BC_ALGOS):
         raise ConfigError(f"bc_weight, bc_qfilter, bc_decay_steps, bc_on_mean and "
                           f"bc_pretrain_steps are implemented for "
                           f"{' and '.join(BC_ALGOS)} on engine 'sbx', not {algo} on {engine!r}")

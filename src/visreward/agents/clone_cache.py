@@ -20,7 +20,6 @@ from __future__ import annotations
 import hashlib
 import json
 import time
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +28,7 @@ import numpy as np
 
 from visreward.agents.bc import clone_actor
 from visreward.io import atomic_path, read_json, write_json_atomic
-from visreward.provenance import git_commit
+from visreward.provenance import git_commit, package_version
 
 _PACKAGES = ("jax", "flax", "sbx-rl")
 
@@ -53,12 +52,7 @@ def clone_key(model: Any, steps: int, seed: int) -> str:
         arr = np.ascontiguousarray(arr)
         h.update(f"{arr.dtype}{arr.shape}".encode())
         h.update(arr.tobytes())
-    versions = {}
-    for name in _PACKAGES:
-        try:
-            versions[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            versions[name] = "not installed"
+    versions = {name: package_version(name) for name in _PACKAGES}
     settings = {"steps": int(steps), "seed": int(seed), "batch_size": int(model.batch_size),
                 "learning_rate": float(model.lr_schedule(1.0)),
                 "policy_kwargs": model.policy_kwargs, "commit": git_commit(), **versions}

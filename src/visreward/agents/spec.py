@@ -18,7 +18,10 @@ from visreward.agents.engines import DEFAULT_ENGINE, get_engine
 from visreward.agents.interventions import Intervene, Intervener
 from visreward.devices import torch_device
 from visreward.errors import ConfigError, VisrewardError
-from visreward.io import read_json, write_json_atomic  # noqa: F401  (re-exported)
+from visreward.io import (
+    read_json,
+    write_json_atomic,  # noqa: F401  (re-exported for old imports)
+)
 from visreward.refine.modes import RefineSettings, check_refine_mode
 from visreward.rewards import TaskEnv, VecVisualReward, get_reward
 from visreward.rewards.base import FrameClassifier
@@ -292,7 +295,6 @@ def load_model(algo: str, path: Path, engine: str = DEFAULT_ENGINE, **kwargs: An
         ) from None
 
 
-
 def load_run(run_dir: Path) -> tuple[RunSpec, Any]:
     """A finished run folder's spec (its ``config.json``) and final model (its
     ``model.zip``), or :class:`~visreward.errors.ConfigError` naming the folder when either
@@ -302,6 +304,7 @@ def load_run(run_dir: Path) -> tuple[RunSpec, Any]:
         raise ConfigError(f"{str(run_dir)!r} holds no finished run (model.zip, config.json)")
     spec = RunSpec.from_dict(read_json(run_dir / "config.json")["spec"])
     return spec, load_model(spec.algo, run_dir / "model.zip", spec.engine)
+
 
 FINAL_CLASSIFIER = "classifier.pt"
 """A refining run's final classifier version, in its run folder."""
