@@ -11,7 +11,7 @@ import pytest
 
 from visreward.agents import RunSpec
 from visreward.agents.algos import build_model, hyperparams
-from visreward.agents.checkpoints import checkpoints
+from visreward.agents.checkpoints import checkpoints, load_buffer
 from visreward.agents.demo_buffer import (
     DemoReplayBuffer,
     DemoTransitions,
@@ -20,7 +20,7 @@ from visreward.agents.demo_buffer import (
     demo_transitions,
 )
 from visreward.agents.inputs import prepare_learner_demos
-from visreward.agents.spec import load_classifier, make_vec_env
+from visreward.agents.spec import load_classifier, load_run, make_vec_env
 from visreward.agents.train import train_run
 from visreward.classifiers import SuccessClassifier
 from visreward.cli import main
@@ -116,19 +116,21 @@ def test_every_gradient_steps_batch_holds_the_share_of_demonstrations(demos, eng
     assert is_demo[:, :8].all() and not is_demo[:, 8:].any()
 
 
-def _small_buffer(ratio=0.25, batch=8, demos=10, size=64, n_envs=1):
+def _small_buffer(ratio=0.25, batch=8, demos=10, size=64, n_envs=1, ends=None, **nstep):
     """A DemoReplayBuffer on a 3-d observation box and Pendulum's action box [-2, 2], with
     ``demos`` recorded rows whose observations start at 1000 + i and whose rewards are 10 + i
-    (so a sampled row names the stored row it came from)."""
+    (so a sampled row names the stored row it came from); ``ends``: the rows that end an
+    episode, ``nstep``: ``n_steps`` and ``gamma``."""
     rb = DemoReplayBuffer(size, gym.spaces.Box(-np.inf, np.inf, (3,), np.float32),
                           gym.spaces.Box(-2.0, 2.0, (1,), np.float32), device="cpu",
-                          n_envs=n_envs, demo_ratio=ratio, batch_size=batch)
+                          n_envs=n_envs, demo_ratio=ratio, batch_size=batch, **nstep)
     i = np.arange(demos, dtype=np.float32)
     rb.set_demos(DemoTransitions(obs=np.stack([1000 + i, i, i], 1),
                                  actions=(i % 5 - 2)[:, None] * 0.9,
                                  next_obs=np.stack([2000 + i, i, i], 1),
                                  frames=np.zeros((demos, 2, 2, 3), np.uint8), measures=None,
-                                 episodes=1, dropped_first=0),
+                                 episodes=1, dropped_first=0,
+                                 ends=None if ends is None else np.isin(np.arange(demos), ends)),
                  10 + i)
     return rb
 
@@ -161,6 +163,41 @@ def test_a_sampled_batchs_demonstration_rows_carry_what_was_stored():
     np.testing.assert_array_equal(out.actions.numpy()[demo], rb.demo_actions[row])
     np.testing.assert_array_equal(out.next_observations.numpy()[demo, 0], 2000 + row)
     assert (done[demo] == 0).all() and (done[~demo] == 1).all() and (rew[~demo] == -5).all()
+
+
+def test_n_step_rows_sum_their_episodes_rewards_up_to_its_end():
+    """With n_steps 3 and gamma 0.5, a demonstration row of the episodes 0-3 and 4-9 sums
+    the rewards 10 + j of its next rows within its episode, bootstraps from the last one's
+    next state with 0.5 ** (rows summed), and never crosses into the next episode; online
+    rows are SB3's n-step ones (reward -1, episodes of 10 steps): the same sum of -1s and
+    discount. With n_steps 1 (the default) samples carry no discounts, as SB3's."""
+    rb = _small_buffer(ends=[3, 9], n_steps=3, gamma=0.5)
+    for k in range(30):
+        _add(rb, k, reward=-1.0, done=float(k % 10 == 9))
+    out = rb.sample(800)
+    obs, rew = out.observations.numpy()[:, 0], out.rewards.numpy()[:, 0]
+    disc, nxt = out.discounts.numpy()[:, 0], out.next_observations.numpy()[:, 0]
+    demo = obs >= 1000
+    expect = {0: (2, 10 + 11 / 2 + 12 / 4), 1: (3, 11 + 12 / 2 + 13 / 4), 2: (3, 12 + 13 / 2),
+              3: (3, 13), 7: (9, 17 + 18 / 2 + 19 / 4), 8: (9, 18 + 19 / 2), 9: (9, 19)}
+    for row, (last, ret) in expect.items():
+        at = demo & (obs == 1000 + row)
+        assert at.any()
+        np.testing.assert_allclose(rew[at], ret, rtol=1e-6)
+        np.testing.assert_array_equal(nxt[at], 2000 + last)
+    steps = np.round(np.log(disc) / np.log(0.5)).astype(int)
+    np.testing.assert_allclose(rew[demo], [_chain(r, s) for r, s in
+                                           zip(obs[demo] - 1000, steps[demo], strict=True)])
+    np.testing.assert_allclose(rew[~demo], -(1 - 0.5**steps[~demo]) / 0.5, rtol=1e-6)
+    assert set(steps[~demo]) == {1, 2, 3} and set(steps[demo]) == {1, 2, 3}
+    one_step = _small_buffer()
+    _add(one_step, 0, reward=-1.0)
+    assert one_step.sample(8).discounts is None
+
+
+def _chain(row, steps):
+    """The return of ``steps`` demonstration rows from ``row`` (rewards 10 + j, gamma 0.5)."""
+    return sum(0.5**j * (10 + row + j) for j in range(int(steps)))
 
 
 @pytest.mark.parametrize("ratio, batch, message", [
@@ -298,6 +335,26 @@ def test_a_resumed_run_keeps_its_demonstration_buffer(tmp_path, demos, engine):
     np.testing.assert_array_equal(after.demo_obs, before.demo_obs)
     np.testing.assert_array_equal(after.demo_rewards, before.demo_rewards)
     assert after.size() == 300
+
+
+@needs_sbx
+def test_a_demonstration_run_learns_from_n_step_returns(tmp_path, demos):
+    """SB3 ignores n_steps when it is given a buffer class; a demonstration run hands it to
+    its DemoReplayBuffer, whose batches then carry the n-step discounts (a BC run's update
+    reads them)."""
+    run = tmp_path / "run"
+    over = {**TINY["sac"], "n_steps": 3, "bc_weight": 1.0, "gamma": 0.9}
+    train_run(RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, overrides=over,
+                      steps=100, eval_every=100, eval_episodes=1, checkpoint_every=100,
+                      engine="sbx", demo_ratio=0.5, demos=demos), run)
+    _, model = load_run(run)
+    load_buffer(model, checkpoints(run / "checkpoints")[0].buffer)  # as a resume loads it
+    rb = model.replay_buffer
+    assert (rb.n_steps, rb.gamma) == (3, 0.9)
+    steps = np.log(rb.sample(256).discounts.numpy()) / np.log(0.9)  # gamma ** rows summed
+    np.testing.assert_allclose(steps, np.round(steps), atol=1e-4)
+    summed = np.round(steps).astype(int).ravel()
+    assert set(summed) <= {1, 2, 3} and (summed == 3).mean() > 0.9
 
 
 @needs_sbx
@@ -521,6 +578,9 @@ def test_bc_pretraining_clones_the_actor_before_rl(tmp_path, demos):
     (["--algo", "sac", "--demo-ratio", "0.5", "intervene_episodes=5", "intervene_share=2"],
      "intervene_share must be a number in (0, 1], got 2"),
     (["--algo", "ppo", "intervene_episodes=5"], "off-policy run, not ppo's"),
+    (["--algo", "sac", "n_steps=0"], "n_steps must be an integer >= 1, got 0"),
+    (["--algo", "sac", "--demo-ratio", "0.5", "intervene_episodes=5", "n_steps=3"],
+     "n_steps=3 with intervene_episodes"),
 ])
 def test_bad_demonstration_options_get_one_clear_error_before_any_work(
         tmp_path, capsys, demos, args, message):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import warnings
 from importlib import resources
 from typing import Any
 
@@ -186,6 +187,15 @@ def _check_interventions(algo: str, params: dict[str, Any]) -> None:
     if episodes and not ALGORITHMS.get(algo).off_policy:
         raise ConfigError(f"interventions join the demonstration buffer of an off-policy "
                           f"run, not {algo}'s")
+    if not ALGORITHMS.get(algo).off_policy:
+        return  # PPO's n_steps is its rollout's length, SB3's own check
+    n = params.get("n_steps", 1)
+    if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+        raise ConfigError(f"n_steps must be an integer >= 1, got {n!r}")
+    if n > 1 and episodes:
+        raise ConfigError(f"n_steps={n} with intervene_episodes: an intervention row's "
+                          f"episode is not kept in the demonstrations, so its n-step return "
+                          f"is not known; use n_steps 1 or no interventions")
 
 
 def model_class(algo: str, engine: str, params: dict[str, Any]) -> Any:
@@ -224,16 +234,18 @@ def build_model(
         std = float(params.get("action_noise_std", 0.1))
         kwargs["action_noise"] = ACTION_NOISE[noise](mean=np.zeros(n), sigma=std * np.ones(n))
     try:
-        model: BaseAlgorithm = model_class(algo, engine, params)(
-            policy,
-            env,
-            seed=seed,
-            tensorboard_log=tensorboard_log,
-            verbose=verbose,
-            device=torch_device(),
-            **kwargs,
-            **(extra or {}),
-        )
+        with warnings.catch_warnings():  # the demonstration buffer takes n_steps itself
+            warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored because")
+            model: BaseAlgorithm = model_class(algo, engine, params)(
+                policy,
+                env,
+                seed=seed,
+                tensorboard_log=tensorboard_log,
+                verbose=verbose,
+                device=torch_device(),
+                **kwargs,
+                **(extra or {}),
+            )
     except TypeError as exc:
         raise ConfigError(f"bad hyperparameter for {algo}: {exc}") from None
     for key in BC_KEYS:  # attributes, saved with the model

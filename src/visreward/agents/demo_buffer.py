@@ -17,6 +17,12 @@ recorded oracle measures, a visual run's from the classifier on the recorded fra
 are rescored after every refinement round, :class:`DemoScorer`). The transitions pickle
 with the buffer, so a checkpoint's ``replay_buffer.pkl`` carries them and a resumed run
 keeps them.
+
+With ``n_steps`` N > 1 (SB3's key, which SB3 ignores when the buffer class is its caller's,
+so :func:`buffer_kwargs` hands it over), every row's target is an N-step return, as SB3's
+:class:`NStepReplayBuffer` makes them: the online rows' by that class, the demonstration
+rows' along their own recorded episode (DDPGfD's n-step demonstration returns, Vecerik et
+al. 2017), cut at the episode's last row, where the time-out bootstraps from its next state.
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ from typing import Any
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.buffers import NStepReplayBuffer, ReplayBuffer
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 
 from visreward.errors import ConfigError
@@ -50,6 +56,8 @@ class DemoTransitions:
         episodes: how many episodes they came from.
         dropped_first: episodes whose first step was dropped because the file predates the
             recorded reset observation (see :attr:`visreward.demos.dataset.Episode.reset_state`).
+        ends: (N,) bool, True on each episode's last row (its time-out); ``None``: not
+            known, and every row is taken as an episode of its own (n-step returns of one step).
     """
 
     obs: np.ndarray
@@ -59,6 +67,7 @@ class DemoTransitions:
     measures: np.ndarray | None
     episodes: int
     dropped_first: int
+    ends: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.obs)
@@ -118,6 +127,7 @@ def demo_transitions(ds: Any, kinds: Sequence[str] = DEFAULT_DEMO_KINDS,
         frames=np.concatenate(frames),
         measures=np.concatenate(known) if len(known) == len(measures) else None,
         episodes=len(eps), dropped_first=dropped,
+        ends=np.concatenate([np.arange(len(a)) == len(a) - 1 for a in acts]),
     )
 
 
@@ -202,7 +212,7 @@ class DemoScorer:
         return np.asarray(r, np.float32)
 
 
-class DemoReplayBuffer(ReplayBuffer):
+class DemoReplayBuffer(NStepReplayBuffer):
     """SB3's replay buffer plus demonstration transitions, ``demo_ratio`` of every batch.
 
     Built by the algorithm (``replay_buffer_class=DemoReplayBuffer``, ``replay_buffer_kwargs
@@ -210,6 +220,10 @@ class DemoReplayBuffer(ReplayBuffer):
     A sample of ``k * batch_size`` rows is ``k`` batches, each of ``round(R * batch_size)``
     demonstration rows followed by online rows. Demonstration rows never end an episode
     (visreward's episodes only time out, and a time-out bootstraps).
+
+    ``n_steps`` (default 1: SB3's one-step :class:`ReplayBuffer` samples, with no
+    ``discounts``) and ``gamma``: N-step returns (the module's docstring), with each row's
+    bootstrap discount gamma ** (its steps) in ``discounts``.
 
     A step taken over by an intervener (``info["intervention"]``, see
     :mod:`visreward.agents.interventions`) is stored with the action taken, not the
@@ -222,14 +236,16 @@ class DemoReplayBuffer(ReplayBuffer):
     """
 
     def __init__(self, *args: Any, demo_ratio: float = 0.0, batch_size: int = 256,
-                 **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
+                 n_steps: int = 1, gamma: float = 0.99, **kwargs: Any) -> None:
+        super().__init__(*args, n_steps=int(n_steps), gamma=float(gamma), **kwargs)
         self.demo_ratio = float(demo_ratio)
         self.batch_size = int(batch_size)
         self.demo_obs: np.ndarray | None = None
         self.demo_actions: np.ndarray | None = None
         self.demo_next_obs: np.ndarray | None = None
         self.demo_rewards: np.ndarray | None = None
+        self.demo_next = np.zeros(0, np.int64)
+        """Per demonstration row: the row after it in its episode, -1 after its last."""
         self.demo_recorded = 0
         self.demo_slots = np.zeros((0, 3), np.int64)
         """Per intervention row: its online (slot, env) and the :attr:`adds` count it was
@@ -243,6 +259,9 @@ class DemoReplayBuffer(ReplayBuffer):
         obs = state.get("demo_obs")
         n = 0 if obs is None else len(obs)
         state.setdefault("demo_recorded", n)
+        state.setdefault("n_steps", 1)
+        state.setdefault("gamma", 0.99)
+        state.setdefault("demo_next", np.full(n, -1, np.int64))
         if "demo_slots" not in state:
             slots = np.full((n - state["demo_recorded"], 3), -1, np.int64)
             state["demo_slots"] = slots
@@ -272,6 +291,9 @@ class DemoReplayBuffer(ReplayBuffer):
         self.demo_obs = tr.obs.astype(self.observations.dtype)
         self.demo_next_obs = tr.next_obs.astype(self.observations.dtype)
         self.demo_actions = self._scaled(tr.actions)
+        rows = np.arange(len(tr), dtype=np.int64)
+        self.demo_next = np.full(len(tr), -1, np.int64) if tr.ends is None else \
+            np.where(np.asarray(tr.ends, bool), -1, rows + 1)
         self.demo_recorded = len(tr)
         self.demo_rewards = np.zeros(len(tr), np.float32)
         self.demo_slots = np.zeros((0, 3), np.int64)
@@ -322,6 +344,7 @@ class DemoReplayBuffer(ReplayBuffer):
             self.demo_actions = np.concatenate([self.demo_actions, action[rows]])
             self.demo_rewards = np.concatenate(
                 [self.demo_rewards, np.asarray(reward, np.float32).reshape(-1)[rows]])
+            self.demo_next = np.concatenate([self.demo_next, np.full(len(rows), -1, np.int64)])
             where = np.stack([np.full(len(rows), self.pos), rows,
                               np.full(len(rows), self.adds)], 1)
             self.demo_slots = np.concatenate([self.demo_slots, where.astype(np.int64)])
@@ -345,31 +368,59 @@ class DemoReplayBuffer(ReplayBuffer):
         online = super().sample(chunks * (per - nd), env=env)
         demo = self._demo_samples(np.random.randint(0, self.demo_size, size=chunks * nd), env)
 
-        def mix(d: th.Tensor, o: th.Tensor) -> th.Tensor:
+        def mix(d: th.Tensor | None, o: th.Tensor | None) -> th.Tensor:
+            assert d is not None and o is not None
             tail = d.shape[1:]
             return th.cat([d.reshape(chunks, nd, *tail),
                            o.reshape(chunks, per - nd, *tail)], 1).reshape(-1, *tail)
 
-        return ReplayBufferSamples(*(mix(d, o) for d, o in zip(demo[:5], online[:5],
+        fields = 5 if self.n_steps == 1 else 6  # one-step samples carry no discounts
+        return ReplayBufferSamples(*(mix(d, o) for d, o in zip(demo[:fields], online[:fields],
                                                                 strict=True)))
+
+    def _get_samples(self, batch_inds: np.ndarray, env: Any = None) -> ReplayBufferSamples:
+        """The online rows: SB3's one-step samples, or its N-step ones."""
+        if self.n_steps == 1:
+            return ReplayBuffer._get_samples(self, batch_inds, env)
+        return super()._get_samples(batch_inds, env)
 
     def _demo_samples(self, idx: np.ndarray, env: Any) -> ReplayBufferSamples:
         assert self.demo_obs is not None and self.demo_next_obs is not None
         assert self.demo_actions is not None and self.demo_rewards is not None
+        last, ret, steps = self._demo_returns(idx)
         data = (
             self._normalize_obs(self.demo_obs[idx], env),
             self.demo_actions[idx],
-            self._normalize_obs(self.demo_next_obs[idx], env),
+            self._normalize_obs(self.demo_next_obs[last], env),
             np.zeros((len(idx), 1), dtype=self.dones.dtype),
-            self._normalize_reward(self.demo_rewards[idx].reshape(-1, 1), env),
+            self._normalize_reward(ret.reshape(-1, 1), env),
+            (self.gamma ** steps).astype(np.float32).reshape(-1, 1),
         )
         return ReplayBufferSamples(*(self.to_torch(np.asarray(d)) for d in data))
 
+    def _demo_returns(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per demonstration row of ``idx``: the last row of its N-step stretch (cut at its
+        episode's end), the discounted sum of the stretch's rewards and its length."""
+        assert self.demo_rewards is not None
+        last = np.asarray(idx, np.int64).copy()
+        ret = self.demo_rewards[last].astype(np.float64)
+        steps = np.ones(len(last), np.int64)
+        for j in range(1, self.n_steps):
+            nxt = self.demo_next[last]
+            go = nxt >= 0
+            last = np.where(go, nxt, last)
+            ret += np.where(go, self.gamma**j * self.demo_rewards[last], 0.0)
+            steps += go
+        return last, ret.astype(np.float32), steps
 
-def buffer_kwargs(ratio: float) -> dict[str, Any]:
-    """The constructor arguments that give an off-policy model a :class:`DemoReplayBuffer`."""
+
+def buffer_kwargs(ratio: float, n_steps: int = 1, gamma: float = 0.99) -> dict[str, Any]:
+    """The constructor arguments that give an off-policy model a :class:`DemoReplayBuffer`;
+    ``n_steps`` and ``gamma``: the model's own (SB3 does not hand them to a buffer class
+    given to it)."""
     return {"replay_buffer_class": DemoReplayBuffer,
-            "replay_buffer_kwargs": {"demo_ratio": float(ratio)}}
+            "replay_buffer_kwargs": {"demo_ratio": float(ratio), "n_steps": int(n_steps),
+                                     "gamma": float(gamma)}}
 
 
 def attach_demos(model: Any, tr: DemoTransitions, rewards: np.ndarray) -> None:
