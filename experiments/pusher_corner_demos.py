@@ -7,7 +7,8 @@ two different poses, and a clone of them (a Gaussian policy's mean) averages the
 records ``--episodes`` expert episodes of ``pusher`` (seeds from ``--seed``) with
 ``PusherExpert(corner=C)``, the same expert held to one corner, as a dataset of the task
 ``pusher`` (or ``--task pusher-close``: the same episodes through that view's camera, for a
-visual reward's learner; its ``config`` records the corner).
+visual reward's learner; its ``config`` records the corner as ``expert_options``). A study
+records the same with ``expert_options: {pusher-close: {corner: 1}}``.
 
     .venv/bin/python experiments/pusher_corner_demos.py --corner 1 --episodes 200 --out D.h5
 """
@@ -15,13 +16,10 @@ visual reward's learner; its ``config`` records the corner).
 from __future__ import annotations
 
 import argparse
-import dataclasses
-from functools import partial
 
 from visreward.demos.collect import collect
 from visreward.demos.dataset import save_dataset
 from visreward.tasks import get_task
-from visreward.tasks.experts import PusherExpert
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -32,9 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--task", default="pusher", choices=("pusher", "pusher-close"))
     p.add_argument("--out", required=True)
     a = p.parse_args(argv)
-    task = dataclasses.replace(get_task(a.task), expert=partial(PusherExpert, corner=a.corner))
-    ds = collect(task, a.episodes, seed=a.seed, workers=1)  # in this process: its expert
-    ds = dataclasses.replace(ds, config={**ds.config, "pusher_corner": a.corner})
+    ds = collect(get_task(a.task), a.episodes, seed=a.seed, expert_options={"corner": a.corner})
     save_dataset(ds, a.out)
     ok = sum(e.episode_success for e in ds.episodes)
     print(f"{a.out}: {len(ds.episodes)} episodes, {ok} successful (corner {a.corner:+.0f})")

@@ -68,6 +68,7 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
 
 # -- demos ------------------------------------------------------------------------------
 def _cmd_demos_collect(args: argparse.Namespace) -> int:
+    from visreward.agents.algos import parse_overrides
     from visreward.demos.collect import collect
     from visreward.demos.dataset import save_dataset
     from visreward.tasks import get_task
@@ -77,6 +78,7 @@ def _cmd_demos_collect(args: argparse.Namespace) -> int:
     ds = collect(
         task, args.episodes, args.seed, random_episodes=args.random, noisy_episodes=args.noisy,
         wander_episodes=args.wander, slow_episodes=args.slow, workers=args.workers,
+        expert_options=parse_overrides(args.expert_opt) or None,
     )
     save_dataset(ds, out)
     experts = [e for e in ds.episodes if e.kind == "expert"]
@@ -394,6 +396,9 @@ def _add_tasks_and_demos(sub: Any) -> None:
     c.add_argument("--slow", type=_nonneg_int, default=0,
                    help="extra slow-expert episodes (the expert's actions scaled by 0.1-0.3)")
     c.add_argument("--threshold", type=float, default=None, help="override the success threshold")
+    c.add_argument("--expert-opt", action="append", default=[], metavar="KEY=VALUE",
+                   help="a keyword of the task's scripted expert (repeatable), e.g. "
+                   "pusher's corner=1 (a study's expert_options)")
     c.add_argument("--workers", type=_positive_int, default=1,
                    help="processes that record the episodes (the same episodes, sooner)")
     c.add_argument("--out", required=True, help="output .h5 file")

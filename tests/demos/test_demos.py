@@ -59,6 +59,38 @@ def test_workers_record_the_same_episodes_in_the_same_order(pendulum_ds):
                                         workers=2))
 
 
+def test_expert_options_build_the_expert_of_every_episode_in_every_worker():
+    """``expert_options={"corner": 1}`` records the episodes of Pusher's expert held to
+    that corner (the actions PusherExpert(corner=1) takes), in this process and in
+    workers, and the dataset's config says so; the other corner acts otherwise."""
+    import dataclasses
+    from functools import partial
+
+    from visreward.tasks.experts import PusherExpert
+
+    task = get_task("pusher")
+    one = collect(task, 2, seed=3, progress=False, expert_options={"corner": 1})
+    assert one.config["expert_options"] == {"corner": 1}
+    _same_episodes(one, collect(task, 2, seed=3, progress=False, workers=2,
+                                expert_options={"corner": 1}))
+    held = dataclasses.replace(task, name="my-pusher", expert=partial(PusherExpert, corner=1))
+    _same_episodes(one, collect(held, 2, seed=3, progress=False))
+    other = collect(task, 1, seed=3, progress=False, expert_options={"corner": -1})
+    assert not np.allclose(one.episodes[0].actions, other.episodes[0].actions)
+    assert "expert_options" not in collect(get_task("pendulum"), 1, progress=False).config
+
+
+@pytest.mark.parametrize("task, options, message", [
+    ("pusher", {"corner": 2}, r"expert options \{'corner': 2\} of task 'pusher': corner must "
+                              r"be None, 1 or -1, got 2"),
+    ("pusher", {"bogus": 1}, r"of task 'pusher': .*unexpected keyword argument 'bogus'"),
+    ("pusher", [1], r"expert options of 'pusher' must be a mapping, got \[1\]"),
+])
+def test_bad_expert_options_are_refused_before_any_episode(task, options, message):
+    with pytest.raises(ConfigError, match=message):
+        collect(get_task(task), 1, progress=False, expert_options=options)
+
+
 def test_frames_show_the_state_after_the_step():
     task = get_task("reacher")
     env = task.make_env()
@@ -158,6 +190,9 @@ def test_cli_errors_leave_no_file(tmp_path, capsys):
     assert main(["demos", "collect", "--task", "pendulum",
                  "--out", str(tmp_path / "afile" / "sub" / "a.h5")]) == 2
     assert "is a file" in capsys.readouterr().err
+    assert main(["demos", "collect", "--task", "pusher", "--expert-opt", "corner=2",
+                 "--out", str(tmp_path / "b.h5")]) == 2
+    assert "corner must be None, 1 or -1, got 2" in capsys.readouterr().err
     assert [p.name for p in tmp_path.iterdir()] == ["afile"]
     with pytest.raises(SystemExit):
         main(["demos", "collect", "--task", "pendulum", "--episodes", "-3", "--out", "x.h5"])

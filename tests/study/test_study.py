@@ -236,6 +236,27 @@ def test_demos_wander_joins_the_demo_digest_only_when_used():
         parse_config({**ok, "demos_slow": -2})
 
 
+def test_expert_options_join_both_demo_digests_only_when_given():
+    """A study that holds an expert to options records its demos again (both splits'
+    digests change); one without keeps its digests; options the expert does not take, or
+    for a task the study lacks, are refused by the config."""
+    from visreward.study.runner import _demo_digests
+
+    ok = {"name": "x", "tasks": ["pusher"], "algorithms": ["sac"], "rewards": ["dense"],
+          "seeds": [0], "steps": {"pusher": 10}}
+    before = dict(_demo_digests(parse_config(ok), "pusher"))
+    assert before == dict(_demo_digests(parse_config({**ok, "expert_options": {}}), "pusher"))
+    held = parse_config({**ok, "expert_options": {"pusher": {"corner": 1}}})
+    after = dict(_demo_digests(held, "pusher"))
+    for split in ("train", "test"):
+        assert after[split] == before[split] + ':expert{"corner": 1}'
+    with pytest.raises(ConfigError, match=r"expert_options: 'reacher' is not one of tasks "
+                                          r"\['pusher'\]"):
+        parse_config({**ok, "expert_options": {"reacher": {}}})
+    with pytest.raises(ConfigError, match="corner must be None, 1 or -1, got 3"):
+        parse_config({**ok, "expert_options": {"pusher": {"corner": 3}}})
+
+
 def test_a_refining_runs_digest_covers_the_refine_settings(tmp_path, monkeypatch):
     """Runs refined under other settings (e.g. the old mixup + label smoothing default) are
     not taken for today's; a run that does not refine is untouched by them."""

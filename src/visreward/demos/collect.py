@@ -37,11 +37,26 @@ to its workspace's edges (fresh random actions each step only jitter it about it
 where a learning policy's first exploits were found (beyond the paper)."""
 
 
-def episode_policy(task: Task, env: gym.Env, seed: int,
-                   kind: str = "expert") -> Callable[[gym.Env, Any], np.ndarray]:
+def make_expert(task: Task, options: dict[str, Any] | None = None) -> Any:
+    """``task``'s scripted expert built with ``options`` (its constructor's keywords, e.g.
+    Pusher's ``corner``); a task without one, or options it does not take, is refused."""
+    if task.expert is None:
+        raise ConfigError(f"task {task.name!r} has no scripted expert; bring your own demos")
+    if options is not None and not isinstance(options, dict):
+        raise ConfigError(f"expert options of {task.name!r} must be a mapping, got {options!r}")
+    try:
+        return task.expert(**(options or {}))
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"expert options {options!r} of task {task.name!r}: {exc}") from None
+
+
+def episode_policy(task: Task, env: gym.Env, seed: int, kind: str = "expert",
+                   expert_options: dict[str, Any] | None = None,
+                   ) -> Callable[[gym.Env, Any], np.ndarray]:
     """The (env, obs) -> action policy of an episode of ``kind`` in ``env``, just reset
     with ``seed``: what :func:`record_episode` acts with (an experiment that steps the
-    episode itself, without recording frames, acts with the same)."""
+    episode itself, without recording frames, acts with the same). The expert kinds act
+    with ``make_expert(task, expert_options)``."""
     if kind == "random":
         return lambda _e, _o: np.asarray(env.action_space.sample())
     if kind == "wander":
@@ -55,9 +70,7 @@ def episode_policy(task: Task, env: gym.Env, seed: int,
             return held[-1]
 
         return wander
-    if task.expert is None:
-        raise ConfigError(f"task {task.name!r} has no scripted expert; bring your own demos")
-    expert = task.expert()
+    expert = make_expert(task, expert_options)
     if kind == "noisy-expert" and hasattr(expert, "noise"):
         expert.noise = NOISY_EXPERT_NOISE
     rng = np.random.default_rng(seed)
@@ -72,18 +85,19 @@ def record_episode(
     seed: int,
     kind: str = "expert",
     policy: Callable[[gym.Env, Any], np.ndarray] | None = None,
+    expert_options: dict[str, Any] | None = None,
 ) -> Episode:
     """Run one seeded episode of ``task`` in ``env`` and record it.
 
     ``kind`` selects the policy: "expert", "noisy-expert", "slow-expert" (the expert's
     actions scaled down, see :data:`SLOW_EXPERT_SCALES`), "random" or "wander" (random
     actions each held :data:`WANDER_HOLD` steps); ``policy`` (env, obs) -> action overrides
-    it (e.g. a trained agent).
+    it (e.g. a trained agent). ``expert_options``: :func:`make_expert`'s.
     """
     obs, _ = env.reset(seed=seed)
     reset_state = flat_obs(env, obs)
     env.action_space.seed(seed)
-    act = policy or episode_policy(task, env, seed, kind)
+    act = policy or episode_policy(task, env, seed, kind, expert_options)
     frames, measures, states, actions = [], [], [], []
     for _ in range(task.episode_steps):
         action = np.asarray(act(env, obs), dtype=np.float32)
@@ -118,17 +132,18 @@ _RECORDER: dict[str, Any] = {}
 
 
 def _start_recorder(name: str, threshold: float, plugins: list[str],
-                    plugin_path: list[str]) -> None:
+                    plugin_path: list[str], expert_options: dict[str, Any] | None) -> None:
     """A recording worker's start: the driver's plugins, then the task and its env."""
     from visreward.plugins import load_plugins
 
     load_plugins(plugins, source="demos worker", search_path=plugin_path)
     task = get_task(name, threshold=threshold)
-    _RECORDER.update(task=task, env=task.make_env(render=True))
+    _RECORDER.update(task=task, env=task.make_env(render=True), options=expert_options)
 
 
 def _record_in_worker(kind: str, seed: int) -> Episode:
-    return record_episode(_RECORDER["task"], _RECORDER["env"], seed, kind)
+    return record_episode(_RECORDER["task"], _RECORDER["env"], seed, kind,
+                          expert_options=_RECORDER["options"])
 
 
 def _by_name(task: Task) -> bool:
@@ -140,7 +155,8 @@ def _by_name(task: Task) -> bool:
         return False
 
 
-def _recorded(task: Task, plan: list[tuple[str, int]], workers: int) -> Iterator[Episode]:
+def _recorded(task: Task, plan: list[tuple[str, int]], workers: int,
+              expert_options: dict[str, Any] | None = None) -> Iterator[Episode]:
     """The episodes of ``plan`` in its order, recorded in this process or, with
     ``workers > 1``, in that many spawned processes (each episode depends on its seed
     alone, so the episodes are the same)."""
@@ -148,7 +164,7 @@ def _recorded(task: Task, plan: list[tuple[str, int]], workers: int) -> Iterator
         env = task.make_env(render=True)
         try:
             for kind, s in plan:
-                yield record_episode(task, env, s, kind)
+                yield record_episode(task, env, s, kind, expert_options=expert_options)
         finally:
             env.close()
         return
@@ -158,7 +174,8 @@ def _recorded(task: Task, plan: list[tuple[str, int]], workers: int) -> Iterator
     with ProcessPoolExecutor(
         max_workers=min(workers, len(plan)), mp_context=mp.get_context("spawn"),
         initializer=_start_recorder,
-        initargs=(task.name, task.threshold, found["plugins"], found["plugin_path"]),
+        initargs=(task.name, task.threshold, found["plugins"], found["plugin_path"],
+                  expert_options),
     ) as pool:
         futures = [pool.submit(_record_in_worker, kind, s) for kind, s in plan]
         for f in futures:
@@ -176,12 +193,15 @@ def collect(
     slow_episodes: int = 0,
     progress: bool = True,
     workers: int = 1,
+    expert_options: dict[str, Any] | None = None,
 ) -> DemoDataset:
     """Record ``episodes`` expert episodes (seeds ``seed``, ``seed + 1``, ...), then the
     optional extra episodes (noisy-expert, random, wander, slow-expert), each marked with
     its kind. ``workers > 1`` records them in that many processes: the same episodes (each
     depends on its seed alone), in the same order, about ``workers`` times sooner on as
-    many free cores."""
+    many free cores. ``expert_options``: the expert's constructor keywords
+    (:func:`make_expert`; e.g. ``{"corner": 1}`` holds Pusher's expert to one corner),
+    recorded in the dataset's ``config``."""
     for name, n, low in (
         ("episodes", episodes, 1),
         ("random_episodes", random_episodes, 0),
@@ -193,6 +213,8 @@ def collect(
             raise ConfigError(f"{name} must be an integer >= {low}, got {n!r}")
     if not isinstance(workers, int) or workers < 1:
         raise ConfigError(f"workers must be an integer >= 1, got {workers!r}")
+    if expert_options:
+        make_expert(task, expert_options)  # refused before any episode
     # one seed per episode, consecutive in this order of kinds (the order fixes the seeds)
     counts = (("expert", episodes), ("noisy-expert", noisy_episodes),
               ("random", random_episodes), ("wander", wander_episodes),
@@ -202,7 +224,7 @@ def collect(
     recorded: list[Episode] = []
     with tqdm(total=len(plan), desc=f"demos {task.name}", unit="ep",
               disable=not progress) as bar:
-        for ep in _recorded(task, plan, workers):
+        for ep in _recorded(task, plan, workers, expert_options or None):
             recorded.append(ep)
             ok = sum(e.episode_success for e in recorded if e.kind == "expert")
             bar.set_postfix(expert_success=f"{ok}/{sum(e.kind == 'expert' for e in recorded)}")
@@ -221,5 +243,6 @@ def collect(
                if wander_episodes else {}),
             **({"slow_episodes": slow_episodes, "slow_scales": list(SLOW_EXPERT_SCALES)}
                if slow_episodes else {}),
+            **({"expert_options": dict(expert_options)} if expert_options else {}),
         },
     )

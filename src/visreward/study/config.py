@@ -52,6 +52,11 @@ class StudyConfig:
         demos_slow: extra slow-expert episodes (the expert's actions scaled down: the same
             approach over more frames), which give ``progress_target: completion`` its
             graded frames; 0 in the paper.
+        expert_options: per task, the keywords its scripted expert is built with for
+            every recorded episode (:func:`visreward.demos.collect.make_expert`), e.g.
+            ``{pusher-close: {corner: 1}}`` holds Pusher's expert to one corner of its wrist
+            (demonstrations of one pose per start, docs/results/pusher.md); the demos'
+            digests include them, so a change records the demos again.
         demos_random: extra episodes of uniformly random actions (a fresh action every
             step) in the training demonstrations; the oracle labels their frames, nearly all
             negatives (the robot jitters about its start); 0 in the paper.
@@ -119,6 +124,7 @@ class StudyConfig:
     demos_noisy: int = 0
     demos_wander: int = 0
     demos_slow: int = 0
+    expert_options: dict[str, dict[str, Any]] = field(default_factory=dict)
     classifier_train: dict[str, Any] = field(default_factory=dict)
     overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
     backend: str = "local"
@@ -220,7 +226,28 @@ def _check(c: StudyConfig) -> list[str]:
     errors: list[str] = _check_plugins(c.plugins)  # first: they may register tasks
     return (errors + _check_grid(c) + _check_budgets(c) + _check_training(c)
             + _check_refinement(c) + _check_demo_axis(c.demo_ratio, c.demo_kinds)
-            + _check_demo_rewards(c) + _check_controls(c))
+            + _check_demo_rewards(c) + _check_controls(c) + _check_expert_options(c))
+
+
+def _check_expert_options(c: StudyConfig) -> list[str]:
+    """Each task's expert options: a task of the study's, options its expert takes."""
+    from visreward.demos.collect import make_expert
+    from visreward.tasks import get_task
+
+    if not isinstance(c.expert_options, dict):
+        return [f"expert_options must map a task to its expert's options, "
+                f"got {c.expert_options!r}"]
+    tasks = list(c.tasks) if isinstance(c.tasks, (list, tuple)) else []
+    errors = []
+    for task, options in c.expert_options.items():
+        if task not in tasks:
+            errors.append(f"expert_options: {task!r} is not one of tasks {tasks}")
+            continue
+        try:
+            make_expert(get_task(task), options)
+        except (ConfigError, UnknownNameError) as exc:
+            errors.append(f"expert_options: {exc}")
+    return errors
 
 
 def _check_grid(c: StudyConfig) -> list[str]:

@@ -141,6 +141,8 @@ def _demo_plan(cfg: StudyConfig, task: str) -> list[tuple[str, int, int, dict[st
     from visreward.tasks import get_task
 
     rev = get_task(task).revision_tag
+    opts = cfg.expert_options.get(task)  # only where given, so the other digests stay
+    expert = f":expert{json.dumps(opts, sort_keys=True)}" if opts else ""
     out = []
     for split, n, seed, rnd, noisy, wander, slow in (
         ("train", cfg.demos_train, TRAIN_SEED, cfg.demos_random, cfg.demos_noisy,
@@ -152,7 +154,7 @@ def _demo_plan(cfg: StudyConfig, task: str) -> list[tuple[str, int, int, dict[st
         extra = {"random_episodes": rnd, "noisy_episodes": noisy, "wander_episodes": wander,
                  "slow_episodes": slow}
         out.append((split, n, seed, extra,
-                    f"{task}:{split}:{n}:{seed}:random{rnd}:noisy{noisy}{w}{rev}"))
+                    f"{task}:{split}:{n}:{seed}:random{rnd}:noisy{noisy}{w}{rev}{expert}"))
     return out
 
 
@@ -201,7 +203,7 @@ def stage_demos(cfg: StudyConfig, store: Store) -> None:
                 continue
             path.parent.mkdir(parents=True, exist_ok=True)
             ds = collect(get_task(task), n, seed, progress=True, workers=_demo_workers(cfg),
-                         **extra)
+                         expert_options=cfg.expert_options.get(task), **extra)
             save_dataset(ds, path)
             store.stamp(path, digest)
             _log(

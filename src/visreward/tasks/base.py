@@ -69,7 +69,9 @@ class Task:
         measure: (unwrapped env) -> float, the oracle measure after the last step.
         threshold: success when ``measure < threshold`` (radians or metres).
         camera: the camera (``None`` for non-MuJoCo envs, which render their own 2D view).
-        expert: factory of a scripted expert, or ``None`` if the user brings their own demos.
+        expert: factory of a scripted expert (its keywords, if it takes any, are the
+            expert's options: :func:`visreward.demos.collect.make_expert`), or ``None`` if
+            the user brings their own demos.
         goal_markers: MuJoCo objects that must be visible in frames (goal, pushed object).
         env_kwargs: extra keyword arguments for ``gym.make``.
         measure_name: a label for the measure in tables, e.g. ``"D_R [m]"``.
@@ -95,7 +97,7 @@ class Task:
     measure: Callable[[gym.Env], float]
     threshold: float
     camera: CameraSpec | None
-    expert: Callable[[], Expert] | None = None
+    expert: Callable[..., Expert] | None = None
     goal_markers: tuple[GoalMarker, ...] = ()
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
     measure_name: str = "measure"

@@ -138,10 +138,10 @@ def _fetch_setup(env: gym.Env) -> gym.Env:
 
 
 def _expert(name: str) -> Any:
-    def factory() -> Any:
+    def factory(**options: Any) -> Any:
         from visreward.tasks.experts import EXPERTS
 
-        return EXPERTS[name]()
+        return EXPERTS[name](**options)
 
     return factory
 
