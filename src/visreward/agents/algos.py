@@ -132,6 +132,7 @@ def check_hyperparams(algo: str, params: dict[str, Any], engine: str = DEFAULT_E
             raise ConfigError(f"{key} must be a number > 0, got {v!r}")
     _check_bc(algo, params, engine, alone)
     _check_interventions(algo, params)
+    _check_n_steps(algo, params)
     if bad:
         hints = []
         for k in bad:
@@ -187,9 +188,13 @@ def _check_interventions(algo: str, params: dict[str, Any]) -> None:
     if episodes and not ALGORITHMS.get(algo).off_policy:
         raise ConfigError(f"interventions join the demonstration buffer of an off-policy "
                           f"run, not {algo}'s")
+
+
+def _check_n_steps(algo: str, params: dict[str, Any]) -> None:
     if not ALGORITHMS.get(algo).off_policy:
         return  # PPO's n_steps is its rollout's length, SB3's own check
     n = params.get("n_steps", 1)
+    episodes = params.get("intervene_episodes", 0)
     if not isinstance(n, int) or isinstance(n, bool) or n < 1:
         raise ConfigError(f"n_steps must be an integer >= 1, got {n!r}")
     if n > 1 and episodes:

@@ -19,10 +19,11 @@ with the buffer, so a checkpoint's ``replay_buffer.pkl`` carries them and a resu
 keeps them.
 
 With ``n_steps`` N > 1 (SB3's key, which SB3 ignores when the buffer class is its caller's,
-so :func:`buffer_kwargs` hands it over), every row's target is an N-step return, as SB3's
-:class:`NStepReplayBuffer` makes them: the online rows' by that class, the demonstration
-rows' along their own recorded episode (DDPGfD's n-step demonstration returns, Vecerik et
-al. 2017), cut at the episode's last row, where the time-out bootstraps from its next state.
+so :func:`attach_demos` hands the model's over, with its ``gamma``), every row's target is
+an N-step return, as SB3's :class:`NStepReplayBuffer` makes them: the online rows' by that
+class, the demonstration rows' along their own recorded episode (DDPGfD's n-step
+demonstration returns, Vecerik et al. 2017), cut at the episode's last row, where the
+time-out bootstraps from its next state.
 """
 
 from __future__ import annotations
@@ -414,13 +415,10 @@ class DemoReplayBuffer(NStepReplayBuffer):
         return last, ret.astype(np.float32), steps
 
 
-def buffer_kwargs(ratio: float, n_steps: int = 1, gamma: float = 0.99) -> dict[str, Any]:
-    """The constructor arguments that give an off-policy model a :class:`DemoReplayBuffer`;
-    ``n_steps`` and ``gamma``: the model's own (SB3 does not hand them to a buffer class
-    given to it)."""
+def buffer_kwargs(ratio: float) -> dict[str, Any]:
+    """The constructor arguments that give an off-policy model a :class:`DemoReplayBuffer`."""
     return {"replay_buffer_class": DemoReplayBuffer,
-            "replay_buffer_kwargs": {"demo_ratio": float(ratio), "n_steps": int(n_steps),
-                                     "gamma": float(gamma)}}
+            "replay_buffer_kwargs": {"demo_ratio": float(ratio)}}
 
 
 def attach_demos(model: Any, tr: DemoTransitions, rewards: np.ndarray) -> None:
@@ -431,4 +429,6 @@ def attach_demos(model: Any, tr: DemoTransitions, rewards: np.ndarray) -> None:
                         f"DemoReplayBuffer (build it with buffer_kwargs)")
     rb.batch_size = int(model.batch_size)
     check_demo_batch(rb.demo_ratio, rb.batch_size)
+    # the model's, as its batch size: SB3 hands n_steps and gamma to its own buffer only
+    rb.n_steps, rb.gamma = int(model.n_steps), float(model.gamma)
     rb.set_demos(tr, rewards)

@@ -289,8 +289,7 @@ def _model(spec: RunSpec, out: Path, params: dict[str, Any], venv: Any, resume: 
         return model, start_steps, float(state.get("wall_s", 0.0))
     model = build_model(
         spec.algo, venv, params, spec.seed, str(out / "tb"), verbose, spec.engine,
-        extra=None if learner_demos is None else buffer_kwargs(
-            spec.batch_demo_ratio, params.get("n_steps", 1), params.get("gamma", 0.99)),
+        extra=None if learner_demos is None else buffer_kwargs(spec.batch_demo_ratio),
     )
     if learner_demos is not None:
         attach_demos(model, learner_demos.transitions, learner_demos.rewards)
