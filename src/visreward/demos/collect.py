@@ -37,26 +37,13 @@ to its workspace's edges (fresh random actions each step only jitter it about it
 where a learning policy's first exploits were found (beyond the paper)."""
 
 
-def make_expert(task: Task, options: dict[str, Any] | None = None) -> Any:
-    """``task``'s scripted expert built with ``options`` (its constructor's keywords, e.g.
-    Pusher's ``corner``); a task without one, or options it does not take, is refused."""
-    if task.expert is None:
-        raise ConfigError(f"task {task.name!r} has no scripted expert; bring your own demos")
-    if options is not None and not isinstance(options, dict):
-        raise ConfigError(f"expert options of {task.name!r} must be a mapping, got {options!r}")
-    try:
-        return task.expert(**(options or {}))
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"expert options {options!r} of task {task.name!r}: {exc}") from None
-
-
 def episode_policy(task: Task, env: gym.Env, seed: int, kind: str = "expert",
                    expert_options: dict[str, Any] | None = None,
                    ) -> Callable[[gym.Env, Any], np.ndarray]:
     """The (env, obs) -> action policy of an episode of ``kind`` in ``env``, just reset
     with ``seed``: what :func:`record_episode` acts with (an experiment that steps the
     episode itself, without recording frames, acts with the same). The expert kinds act
-    with ``make_expert(task, expert_options)``."""
+    with ``task.make_expert(expert_options)``."""
     if kind == "random":
         return lambda _e, _o: np.asarray(env.action_space.sample())
     if kind == "wander":
@@ -70,7 +57,7 @@ def episode_policy(task: Task, env: gym.Env, seed: int, kind: str = "expert",
             return held[-1]
 
         return wander
-    expert = make_expert(task, expert_options)
+    expert = task.make_expert(expert_options)
     if kind == "noisy-expert" and hasattr(expert, "noise"):
         expert.noise = NOISY_EXPERT_NOISE
     rng = np.random.default_rng(seed)
@@ -92,7 +79,7 @@ def record_episode(
     ``kind`` selects the policy: "expert", "noisy-expert", "slow-expert" (the expert's
     actions scaled down, see :data:`SLOW_EXPERT_SCALES`), "random" or "wander" (random
     actions each held :data:`WANDER_HOLD` steps); ``policy`` (env, obs) -> action overrides
-    it (e.g. a trained agent). ``expert_options``: :func:`make_expert`'s.
+    it (e.g. a trained agent). ``expert_options``: :meth:`Task.make_expert`'s.
     """
     obs, _ = env.reset(seed=seed)
     reset_state = flat_obs(env, obs)
@@ -200,7 +187,7 @@ def collect(
     its kind. ``workers > 1`` records them in that many processes: the same episodes (each
     depends on its seed alone), in the same order, about ``workers`` times sooner on as
     many free cores. ``expert_options``: the expert's constructor keywords
-    (:func:`make_expert`; e.g. ``{"corner": 1}`` holds Pusher's expert to one corner),
+    (:meth:`Task.make_expert`; e.g. ``{"corner": 1}`` holds Pusher's expert to one corner),
     recorded in the dataset's ``config``."""
     for name, n, low in (
         ("episodes", episodes, 1),
@@ -214,7 +201,7 @@ def collect(
     if not isinstance(workers, int) or workers < 1:
         raise ConfigError(f"workers must be an integer >= 1, got {workers!r}")
     if expert_options:
-        make_expert(task, expert_options)  # refused before any episode
+        task.make_expert(expert_options)  # refused before any episode
     # one seed per episode, consecutive in this order of kinds (the order fixes the seeds)
     counts = (("expert", episodes), ("noisy-expert", noisy_episodes),
               ("random", random_episodes), ("wander", wander_episodes),

@@ -53,7 +53,7 @@ class StudyConfig:
             approach over more frames), which give ``progress_target: completion`` its
             graded frames; 0 in the paper.
         expert_options: per task, the keywords its scripted expert is built with for
-            every recorded episode (:func:`visreward.demos.collect.make_expert`), e.g.
+            every recorded episode (:meth:`visreward.tasks.Task.make_expert`), e.g.
             ``{pusher-close: {corner: 1}}`` holds Pusher's expert to one corner of its wrist
             (demonstrations of one pose per start, docs/results/pusher.md); the demos'
             digests include them, so a change records the demos again.
@@ -231,7 +231,6 @@ def _check(c: StudyConfig) -> list[str]:
 
 def _check_expert_options(c: StudyConfig) -> list[str]:
     """Each task's expert options: a task of the study's, options its expert takes."""
-    from visreward.demos.collect import make_expert
     from visreward.tasks import get_task
 
     if not isinstance(c.expert_options, dict):
@@ -244,7 +243,7 @@ def _check_expert_options(c: StudyConfig) -> list[str]:
             errors.append(f"expert_options: {task!r} is not one of tasks {tasks}")
             continue
         try:
-            make_expert(get_task(task), options)
+            get_task(task).make_expert(options)
         except (ConfigError, UnknownNameError) as exc:
             errors.append(f"expert_options: {exc}")
     return errors

@@ -70,8 +70,8 @@ class Task:
         threshold: success when ``measure < threshold`` (radians or metres).
         camera: the camera (``None`` for non-MuJoCo envs, which render their own 2D view).
         expert: factory of a scripted expert (its keywords, if it takes any, are the
-            expert's options: :func:`visreward.demos.collect.make_expert`), or ``None`` if
-            the user brings their own demos.
+            expert's options: :meth:`make_expert`), or ``None`` if the user brings their
+            own demos.
         goal_markers: MuJoCo objects that must be visible in frames (goal, pushed object).
         env_kwargs: extra keyword arguments for ``gym.make``.
         measure_name: a label for the measure in tables, e.g. ``"D_R [m]"``.
@@ -124,6 +124,20 @@ class Task:
                 f"task {self.name!r}: episode_steps must be >= {SUCCESS_WINDOW}, "
                 f"got {self.episode_steps}"
             )
+
+    def make_expert(self, options: dict[str, Any] | None = None) -> Expert:
+        """The scripted expert built with ``options`` (its factory's keywords, e.g.
+        Pusher's ``corner``); a task without one, or options it does not take, is refused."""
+        if self.expert is None:
+            raise ConfigError(f"task {self.name!r} has no scripted expert; bring your own demos")
+        if options is not None and not isinstance(options, dict):
+            raise ConfigError(f"expert options of {self.name!r} must be a mapping, "
+                              f"got {options!r}")
+        try:
+            return self.expert(**(options or {}))
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"expert options {options!r} of task {self.name!r}: {exc}"
+                              ) from None
 
     # -- environment -------------------------------------------------------------------
     def make_env(self, render: bool = True) -> gym.Env:
