@@ -19,6 +19,8 @@ sparse reward or the control's -1 (the dense reward alone is scaled by 10, as in
 ``--reward visual-dense --classifier C.pt`` on a classifier's (the demonstrations then of
 the classifier's task, e.g. ``--task pusher-close``); ``--control bc-only`` evaluates the
 recipe's cloned actor as it is (no RL step: ``--steps`` and the critic's view unused).
+``--checkpoint-every N`` writes a checkpoint every N steps (default: at the end only), and
+``--resume`` continues a stopped run from its newest one (``visreward train --resume``).
 """
 
 from __future__ import annotations
@@ -70,6 +72,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a SAC hyperparameter over the recipe's (e.g. ent_coef=auto_0.01)")
+    p.add_argument("--checkpoint-every", type=int, default=0,
+                   help="a checkpoint every N steps (default: at the end only)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the run in --out from its newest checkpoint")
     p.add_argument("--out", required=True)
     a = p.parse_args(argv)
     from visreward.agents import RunSpec, callbacks
@@ -88,9 +94,11 @@ def main(argv: list[str] | None = None) -> int:
     spec = RunSpec(task=a.task, algo="sac", reward=a.reward, seed=a.seed, steps=a.steps,
                    classifier=a.classifier, control=a.control, overrides=overrides,
                    eval_every=a.every, eval_episodes=10,
-                   checkpoint_every=max(a.steps, 1), engine="sbx", demo_ratio=0.5,
-                   demo_kinds=["expert"], demos=a.demos)
-    rows: list[dict[str, Any]] = []
+                   checkpoint_every=a.checkpoint_every or max(a.steps, 1), engine="sbx",
+                   demo_ratio=0.5, demo_kinds=["expert"], demos=a.demos)
+    gap_file = Path(a.out) / "critic_gap.json"
+    rows: list[dict[str, Any]] = (json.loads(gap_file.read_text())
+                                  if a.resume and gap_file.exists() else [])
     record = callbacks.LearningCurve.record
 
     def scored(self: Any) -> dict[str, Any]:  # each curve point, with the critic's view
@@ -98,17 +106,18 @@ def main(argv: list[str] | None = None) -> int:
         rb = self.model.replay_buffer
         idx = np.random.default_rng(0).integers(0, rb.demo_size, ROWS)
         gap = critic_gap(self.model, rb.demo_obs[idx], rb.demo_actions[idx])
+        rows[:] = [r for r in rows if r["step"] < row["step"]]  # a resumed run's repeats
         rows.append({"step": row["step"], "success_rate": row["success_rate"],
                      "final_measure": row["mean_final_measure"], **gap})
         print(json.dumps(rows[-1]), flush=True)
+        gap_file.write_text(json.dumps(rows, indent=2))  # each point, for --resume
         return row
 
     callbacks.LearningCurve.record = scored  # type: ignore[method-assign]
     try:
-        train_run(spec, Path(a.out))
+        train_run(spec, Path(a.out), resume=a.resume)
     finally:
         callbacks.LearningCurve.record = record  # type: ignore[method-assign]
-    (Path(a.out) / "critic_gap.json").write_text(json.dumps(rows, indent=2))
     print("| step | success | final D_P [m] | Q(s, a_demo) | Q(s, pi(s)) | demo above | "
           "|a_demo - pi| |")
     print("|---|---|---|---|---|---|---|")

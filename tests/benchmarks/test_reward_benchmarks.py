@@ -2,6 +2,7 @@
 show them (tiny inputs: Pendulum demos, a tiny T-CNN, a TD3 policy of 300 steps), and print
 their tables."""
 
+import json
 from pathlib import Path
 
 import pytest
@@ -126,10 +127,16 @@ def test_classifier_errors_lists_every_wrong_frame(inputs):
 
 
 def test_pusher_critic_scores_the_demonstrations_at_every_curve_point(inputs, tmp_path):
-    out = _bench("pusher_critic.py", "--task", "pendulum", "--demos", inputs / "train.h5",
-                 "--steps", 200, "--every", 100, "--clone-steps", 20,
-                 "--critic-steps", 20, "--reward", "sparse", "--set", "ent_coef=auto_0.1",
-                 "--out", tmp_path / "r")
+    """Every curve point scored, and a run continued by ``--resume`` keeps the points of
+    its first part."""
+    args = ["pusher_critic.py", "--task", "pendulum", "--demos", inputs / "train.h5",
+            "--every", 100, "--clone-steps", 20, "--critic-steps", 20, "--reward", "sparse",
+            "--set", "ent_coef=auto_0.1", "--checkpoint-every", 100, "--out", tmp_path / "r"]
+    _bench(*args, "--steps", 100)
+    out = _bench(*args, "--steps", 200, "--resume")
+    assert json.loads((tmp_path / "r" / "train.json").read_text())["resumed_from"] == 100
+    rows = json.loads((tmp_path / "r" / "critic_gap.json").read_text())
+    assert [r["step"] for r in rows] == [0, 100, 200]
     assert "| step | success | final D_P [m] | Q(s, a_demo) | Q(s, pi(s)) |" in out
     assert [line.split("|")[1].strip() for line in out.splitlines()
             if line.startswith("| ") and line.split("|")[1].strip().isdigit()] == \
