@@ -81,6 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     from visreward.agents import RunSpec, callbacks
     from visreward.agents.algos import parse_overrides
     from visreward.agents.train import train_run
+    from visreward.io import read_json, write_json_atomic
 
     overrides = {"policy_kwargs": {"net_arch": [256, 256], "layer_norm": True},
                  "bc_weight": 5, "bc_qfilter": not a.no_qfilter,
@@ -97,8 +98,7 @@ def main(argv: list[str] | None = None) -> int:
                    checkpoint_every=a.checkpoint_every or max(a.steps, 1), engine="sbx",
                    demo_ratio=0.5, demo_kinds=["expert"], demos=a.demos)
     gap_file = Path(a.out) / "critic_gap.json"
-    rows: list[dict[str, Any]] = (json.loads(gap_file.read_text())
-                                  if a.resume and gap_file.exists() else [])
+    rows: list[dict[str, Any]] = read_json(gap_file) if a.resume and gap_file.exists() else []
     record = callbacks.LearningCurve.record
 
     def scored(self: Any) -> dict[str, Any]:  # each curve point, with the critic's view
@@ -110,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         rows.append({"step": row["step"], "success_rate": row["success_rate"],
                      "final_measure": row["mean_final_measure"], **gap})
         print(json.dumps(rows[-1]), flush=True)
-        gap_file.write_text(json.dumps(rows, indent=2))  # each point, for --resume
+        write_json_atomic(gap_file, rows)  # each point, whole, for --resume
         return row
 
     callbacks.LearningCurve.record = scored  # type: ignore[method-assign]

@@ -18,8 +18,7 @@ from visreward.errors import ConfigError, UnknownNameError
 
 PRESETS = ("quick", "reduced", "paper", "robot", "robot-fetch", "robot-fetch-close",
            "robot-fetch-close-v2", "robot-fetch-v3", "robot-pusher", "robot-pusher-v2",
-           "robot-reacher",
-           "robot-reacher-close", "robot-reacher-close-v2", "robot-reacher-v3")
+           "robot-reacher", "robot-reacher-close", "robot-reacher-close-v2", "robot-reacher-v3")
 BACKENDS = ("local", "ray")
 
 
