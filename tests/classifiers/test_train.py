@@ -53,6 +53,7 @@ def test_fast_learns_and_metadata(tiny_fast: tuple[SuccessClassifier, TrainHisto
     assert meta["data_sha256"] == train_ds.fingerprint()
     assert meta["threshold"] == 0.5 and meta["image_size"] == 160
     assert meta["train_config"]["seed"] == 0 and "val_accuracy" in meta["metrics"]
+    assert meta["train_config"]["threads"] == FAST_TRAIN["num_threads"]  # the weights vary with it
 
 
 def test_same_seed_same_result(train_ds: DemoDataset) -> None:

@@ -373,6 +373,7 @@ def train_classifier(train: DemoDataset, arch: str | ArchConfig = "tcnn", *,
     history = TrainHistory()
     start = time.perf_counter()
     with _seeded(cfg.seed, cfg.num_threads):
+        threads = torch.get_num_threads()  # the weights depend on it: recorded
         model = build_model(arch_cfg)  # contiguous: faster than channels_last to train here
         _fit(model.to(device), tr, va, cfg, pw, f"{train.task_name}/{arch_name}",
              history)
@@ -384,7 +385,8 @@ def train_classifier(train: DemoDataset, arch: str | ArchConfig = "tcnn", *,
                     "train_frames": len(tr),
                     "val_frames": len(va), "val_episodes": sorted(set(va.episode.tolist())),
                     "best_epoch": history.best_epoch, "epochs_run": len(history.records),
-                    "stop_reason": history.stop_reason, "seconds": history.seconds}
+                    "stop_reason": history.stop_reason, "seconds": history.seconds,
+                    "threads": threads}
     clf = SuccessClassifier.from_model(
         model, arch=arch_name, task=train.task, data_sha256=train.fingerprint(),
         train_config=train_config, metrics=metrics)
@@ -405,5 +407,6 @@ def train_and_score(train: DemoDataset, test: DemoDataset, arch: str, path: Path
     clf.save(path)
     metrics = evaluate_classifier(SuccessClassifier.load(path), test)
     metrics["train_s"] = round(train_s, 1)
+    metrics["train_threads"] = clf.metadata["train_config"]["threads"]
     write_json_atomic(scores, metrics)
     return metrics
