@@ -86,6 +86,30 @@ def test_resume_continues_from_checkpoint(tmp_path):
         train_run(tiny_spec("td3", steps=400), out, resume=True)
 
 
+def test_a_run_whose_classifier_moved_with_its_folder_is_the_same_run(tmp_path):
+    """A resumed run names its classifier as the study store's digest does: by file name,
+    so a moved study folder's runs go on; two different files of one name are two runs."""
+    from dataclasses import replace
+
+    from visreward.agents.train import same_spec
+
+    old, new, other = (tmp_path / d / "pendulum-tcnn.pt" for d in ("old", "moved", "other"))
+    for p, data in ((new, b"weights"), (other, b"other weights")):
+        p.parent.mkdir()
+        p.write_bytes(data)
+    spec = RunSpec(task="pendulum", algo="sac", reward="visual-dense", seed=0, steps=20,
+                   classifier=str(new), tag="tcnn")
+    stored = replace(spec, classifier=str(old), steps=10).to_dict()
+    assert same_spec(stored, spec)  # its old folder is gone: the name decides
+    old.parent.mkdir()
+    old.write_bytes(b"weights")
+    assert same_spec(stored, spec)  # a copy: the same bytes
+    assert not same_spec(replace(spec, classifier=str(other)).to_dict(), spec)
+    assert not same_spec(replace(spec, classifier=str(tmp_path / "x.pt")).to_dict(), spec)
+    oracle = RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, steps=20)
+    assert same_spec(replace(oracle, steps=10).to_dict(), oracle)  # no classifier on either
+
+
 def test_resume_accepts_a_spec_stored_before_a_field_was_added(tmp_path):
     # a run folder from before RunSpec gained `tag`: its config.json has no "tag" key
     out = tmp_path / "run"

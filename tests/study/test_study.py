@@ -174,7 +174,8 @@ def test_the_run_digest_covers_the_resolved_hyperparameters(tmp_path, monkeypatc
 
 def test_a_moved_study_keeps_its_finished_visual_runs(tmp_path):
     """The run digest names the classifier by file name and config hash, not by path: a
-    study folder that moves, or is named from another directory, redoes no visual run.
+    study folder that moves, or is named from another directory, redoes no visual run, and
+    its interrupted runs resume.
     Results stored when the digest hashed the path as given still count as done, and a
     result whose spec no longer matches is still stale."""
     from dataclasses import replace
@@ -204,7 +205,13 @@ def test_a_moved_study_keeps_its_finished_visual_runs(tmp_path):
         (d / "config.json").write_text(json.dumps(
             {"spec": spec.to_dict(), "hyperparams": hyperparams("sac", "pendulum")}))
         assert Store(old).run_state(spec, 5)[0] == "done"
+    started = replace(visual_run(old), seed=2)  # interrupted: files but no result
+    d = Store(old).run_dir(started.slug)
+    d.mkdir(parents=True)
+    (d / "config.json").write_text(json.dumps(
+        {"spec": started.to_dict(), "hyperparams": hyperparams("sac", "pendulum")}))
     old.rename(new)
+    assert Store(new).run_state(replace(visual_run(new), seed=2), 5)[0] == "started"
     for seed in (0, 1):
         spec = replace(visual_run(new), seed=seed)
         assert Store(new).run_state(spec, 5)[0] == "done"

@@ -73,7 +73,14 @@ from visreward.agents.spec import (
 )
 from visreward.devices import torch_device
 from visreward.errors import CheckpointMismatch, ConfigError, warn
-from visreward.io import atomic_path, ensure_dir, read_json, remove_leftovers, write_json_atomic
+from visreward.io import (
+    atomic_path,
+    ensure_dir,
+    file_sha256,
+    read_json,
+    remove_leftovers,
+    write_json_atomic,
+)
 from visreward.locks import FolderLock
 from visreward.provenance import provenance
 from visreward.refine import OracleLabeller
@@ -87,15 +94,31 @@ from visreward.tasks.base import Task
 def same_spec(old: dict[str, Any], new: RunSpec) -> bool:
     """Whether a stored spec (``config.json``) is ``new`` up to its step budget. Compared by
     :meth:`RunSpec.identity`, so a spec stored before a field was added (e.g. ``tag``) still
-    matches while ``new`` holds that field's default."""
+    matches while ``new`` holds that field's default; the classifier by
+    :func:`same_classifier`, so a run in a moved study folder can go on."""
     try:
         stored = RunSpec.from_dict(dict(old)).identity()
     except TypeError:  # a field this version does not know
         return False
     want = new.identity()
-    stored.pop("steps", None)
-    want.pop("steps", None)
-    return stored == want
+    for d in (stored, want):
+        d.pop("steps", None)
+    return (same_classifier(stored.pop("classifier", None), want.pop("classifier", None))
+            and stored == want)
+
+
+def same_classifier(old: str | None, new: str | None) -> bool:
+    """Whether a run's stored classifier path names the classifier at ``new``: the same
+    file name (as the study store's digest names it) and, where both files exist as two
+    files, the same bytes. A path that no longer exists (its folder moved) counts by name."""
+    if not old or not new:
+        return not old and not new
+    po, pn = Path(old), Path(new)
+    if po.name != pn.name:
+        return False
+    if po.exists() and pn.exists() and po.resolve() != pn.resolve():
+        return file_sha256(po) == file_sha256(pn)
+    return True
 
 
 def train_run(
