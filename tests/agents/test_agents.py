@@ -283,6 +283,24 @@ def test_curve_appends_in_an_old_files_columns(tmp_path):
     assert len(rows) == 2 and set(rows[1]) == set(old) and rows[1]["step"] == "2"
 
 
+def test_the_curve_ends_with_the_final_model(tmp_path):
+    """The last curve point scores the model that model.zip and the test episodes hold, not
+    the one before SB3's last ``train()`` call (a UTD-3 Pusher run's last point read 0 of 20
+    where its final model got 5 of the same 20)."""
+    from visreward.agents.callbacks import run_oracle_episodes
+    from visreward.agents.spec import CURVE_SEED
+
+    spec = tiny_spec("sac", steps=200)
+    out = tmp_path / "r"
+    train_run(spec, out)
+    last = list(csv.DictReader((out / "curve.csv").open()))[-1]
+    assert int(last["step"]) == 200
+    _, model = load_run(out)
+    env = env_factory(spec, render=False)()
+    *_, final = run_oracle_episodes(model, env, get_task("pendulum"), [CURVE_SEED])
+    assert float(last["mean_final_measure"]) == pytest.approx(final[0], abs=1e-9)
+
+
 def test_on_curve_false_stops_training(tmp_path):
     seen = []
     res = train_run(tiny_spec("sac", steps=300), tmp_path / "r",

@@ -162,7 +162,13 @@ CurveHook = Callable[[dict[str, Any]], bool]
 
 
 class LearningCurve(_Periodic):
-    """Every ``every`` steps, the oracle success rate of a short deterministic evaluation."""
+    """Every ``every`` steps, the oracle success rate of a short deterministic evaluation.
+
+    With ``final_step`` (off-policy runs), the point due at that step is not recorded inside
+    ``learn()``: an off-policy SB3 model trains once more after its last step's callbacks,
+    and the final checkpoint, ``model.zip`` and the test episodes hold that model, so the
+    caller records the last point after ``learn()`` returns
+    (:func:`visreward.agents.train.train_run`)."""
 
     def __init__(
         self,
@@ -173,17 +179,20 @@ class LearningCurve(_Periodic):
         seeds: list[int],
         start_wall: float = 0.0,
         on_record: CurveHook | None = None,
+        final_step: int | None = None,
     ) -> None:
         super().__init__(every)
         self.path, self.env, self.task, self.seeds = path, env, task, seeds
         self.start_wall = start_wall
         self.on_record = on_record
+        self.final_step = final_step
         self._t0 = time.perf_counter()
         self.last_step = -1
         self.stopped = False
 
     def _on_step(self) -> bool:
-        if self._due():
+        final = self.final_step is not None and self.num_timesteps >= self.final_step
+        if self._due() and not final:
             row = self.record()
             if self.on_record is not None and not self.on_record(row):
                 self.stopped = True

@@ -390,8 +390,10 @@ def _train_locked(
     eval_env = env_factory(spec, render=False)()
     seeds = [CURVE_SEED + i for i in range(spec.eval_episodes)]
     t0 = time.perf_counter()
+    # an off-policy model trains once more after its last step: that point waits for it
+    final_step = spec.steps if isinstance(model, OffPolicyAlgorithm) else None
     curve = LearningCurve(out / "curve.csv", eval_env, task, spec.eval_every, seeds, prior_wall,
-                          on_record=on_curve)
+                          on_record=on_curve, final_step=final_step)
     if start_steps == 0:  # what the run starts from (after any cloning): step 0
         curve.init_callback(model)
         curve.record()
@@ -410,7 +412,7 @@ def _train_locked(
     wall = prior_wall + time.perf_counter() - t0
     if curve.last_step != model.num_timesteps and remaining > 0 and not curve.stopped:
         curve.num_timesteps = model.num_timesteps
-        curve.record()  # the curve always ends at the final step
+        curve.record()  # the curve always ends at the final step, with the final model
     _save_final(spec, out, model, wall, refiner)
     venv.close()
     eval_env.close()
