@@ -292,7 +292,9 @@ def test_the_curve_ends_with_the_final_model(tmp_path):
 
     spec = tiny_spec("sac", steps=200)
     out = tmp_path / "r"
-    train_run(spec, out)
+    seen = []
+    train_run(spec, out, on_curve=lambda row: seen.append(row["step"]) or True)
+    assert seen == [100, 200]  # the held final point still goes to the hook (tune's pruner)
     last = list(csv.DictReader((out / "curve.csv").open()))[-1]
     assert int(last["step"]) == 200
     _, model = load_run(out)

@@ -167,8 +167,8 @@ class LearningCurve(_Periodic):
     With ``final_step`` (off-policy runs), the point due at that step is not recorded inside
     ``learn()``: an off-policy SB3 model trains once more after its last step's callbacks,
     and the final checkpoint, ``model.zip`` and the test episodes hold that model, so the
-    caller records the last point after ``learn()`` returns
-    (:func:`visreward.agents.train.train_run`)."""
+    caller records that point after ``learn()`` returns, with :meth:`point` (``held`` says it
+    is due; :func:`visreward.agents.train.train_run`)."""
 
     def __init__(
         self,
@@ -186,17 +186,25 @@ class LearningCurve(_Periodic):
         self.start_wall = start_wall
         self.on_record = on_record
         self.final_step = final_step
+        self.held = False  # the final step's point is due and waits for the final model
         self._t0 = time.perf_counter()
         self.last_step = -1
         self.stopped = False
 
     def _on_step(self) -> bool:
-        final = self.final_step is not None and self.num_timesteps >= self.final_step
-        if self._due() and not final:
-            row = self.record()
-            if self.on_record is not None and not self.on_record(row):
-                self.stopped = True
-                return False
+        if not self._due():
+            return True
+        if self.final_step is not None and self.num_timesteps >= self.final_step:
+            self.held = True  # the caller records it after learn(), with :meth:`point`
+            return True
+        return self.point()
+
+    def point(self) -> bool:
+        """Record a point and hand it to ``on_record``: False when that stops the training."""
+        row = self.record()
+        if self.on_record is not None and not self.on_record(row):
+            self.stopped = True
+            return False
         return True
 
     def record(self) -> dict[str, Any]:

@@ -412,7 +412,12 @@ def _train_locked(
     wall = prior_wall + time.perf_counter() - t0
     if curve.last_step != model.num_timesteps and remaining > 0 and not curve.stopped:
         curve.num_timesteps = model.num_timesteps
-        curve.record()  # the curve always ends at the final step, with the final model
+        # the curve always ends at the final step, with the final model; a point that was
+        # due there goes to on_curve too, as every due point does
+        if curve.held:
+            curve.point()
+        else:
+            curve.record()
     _save_final(spec, out, model, wall, refiner)
     venv.close()
     eval_env.close()
