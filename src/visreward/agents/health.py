@@ -20,6 +20,14 @@ policy that never succeeds and passes a false "success" 7 times in 5000 frames (
 of its visual successes false, so a share of 100%) is not seeking that state."""
 
 
+FALL_P_MAX = 0.01
+"""Rule (a) counts a fall of the curve's oracle success from its peak only where a one-sided
+Fisher's exact test on the two points' episode counts gives p below this. A curve point is
+20 episodes by default, so a fall past 0.2 alone is within chance (5/20 against 0/20 is
+p = 0.024, 12/20 against 7/20 p = 0.10), and the peak is the best of several points; 10/20
+against 2/20 is p = 0.007."""
+
+
 PROGRESS_RHO_MIN = 0.2
 """A run rewarded by the progress head is flagged when, with the learned reward rising, the
 median over its intervals of the head's rank correlation with -measure on the visited
@@ -29,11 +37,23 @@ The median, not the last interval: on Fetch the exploited run's rho was 0.027 / 
 0.13 with the policy ending 0.38 m from the goal (README, "Refining the progress head")."""
 
 
-def health_summary(run_dir: Path) -> dict[str, Any]:
+def fall_p(peak: float, last: float, episodes: int) -> float:
+    """One-sided Fisher's exact p that success rates ``peak`` and ``last``, each measured on
+    ``episodes`` episodes, come from one rate (small: the fall is real)."""
+    from scipy.stats import fisher_exact
+
+    hi, lo = round(peak * episodes), round(last * episodes)
+    table = [[hi, episodes - hi], [lo, episodes - lo]]
+    return float(fisher_exact(table, alternative="greater").pvalue)
+
+
+def health_summary(run_dir: Path, curve_episodes: int | None = None) -> dict[str, Any]:
     """Agreement with the oracle overall, and an exploitation flag.
 
     A run is flagged when its learned (visual) reward rose while either (a) the oracle
-    success rate fell by more than 0.2 after its peak, or (b) in the last interval more than
+    success rate fell by more than 0.2 after its peak, by more than chance at
+    ``curve_episodes`` episodes per curve point (:data:`FALL_P_MAX`; None: any such fall
+    counts), or (b) in the last interval more than
     ``FALSE_SUCCESS_LIMIT`` of the states the visual reward called successes were oracle
     failures and those were at least ``FALSE_SUCCESS_MIN_FRAMES`` of the interval's frames
     (the policy found states the classifier wrongly rewards, and keeps visiting them), or
@@ -78,7 +98,9 @@ def health_summary(run_dir: Path) -> dict[str, Any]:
             step_peak = int(crows[peak]["step"])
             before = [float(r["mean_visual_reward"]) for r in rows
                       if int(r["step"]) <= step_peak]
-            if sr[-1] < sr[peak] - 0.2 and before and rewards[-1] > before[-1]:
+            real = (curve_episodes is None
+                    or fall_p(sr[peak], sr[-1], curve_episodes) < FALL_P_MAX)
+            if sr[-1] < sr[peak] - 0.2 and real and before and rewards[-1] > before[-1]:
                 reasons.append(f"oracle success fell from {sr[peak]:.2f} to {sr[-1]:.2f} "
                                f"while the learned reward rose")
     out["exploitation_suspected"] = bool(reasons)

@@ -465,7 +465,7 @@ def _finish(spec: RunSpec, out: Path, model: Any, start_steps: int, wall: float,
         "resumed_from": start_steps,
         "n_envs": n,
         "torch_threads": torch.get_num_threads(),
-        "health": health_summary(out),
+        "health": health_summary(out, spec.eval_episodes),
         "time_to_skill": time_to_skill(out / "curve.csv"),
         "first_point_at_skill": first_point_at(out / "curve.csv"),
     }
