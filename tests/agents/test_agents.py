@@ -250,9 +250,8 @@ def test_health_flags_a_fall_of_success_only_beyond_chance(tmp_path):
     (tmp_path / "health.csv").write_text(
         "step,tp,fp,fn,tn,agreement,mean_visual_reward,mean_success_prob\n"
         "100,10,0,0,90,1.0,-0.9,0.1\n200,10,0,0,90,1.0,-0.8,0.1\n300,5,0,0,95,1.0,-0.7,0.1\n")
-    for peak, flagged_at_20 in (("0.25", False), ("0.5", True)):
-        (tmp_path / "curve.csv").write_text(
-            f"step,success_rate\n100,0.0\n200,{peak}\n300,{'0.0' if peak == '0.25' else '0.1'}\n")
+    for peak, last, flagged_at_20 in (("0.25", "0.0", False), ("0.5", "0.1", True)):
+        (tmp_path / "curve.csv").write_text(f"step,success_rate\n100,0.0\n200,{peak}\n300,{last}\n")
         assert health_summary(tmp_path, 20)["exploitation_suspected"] is flagged_at_20, peak
         h = health_summary(tmp_path)
         assert h["exploitation_suspected"] and "oracle success fell" in h["exploitation_reasons"][0]

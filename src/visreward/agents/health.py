@@ -98,9 +98,9 @@ def health_summary(run_dir: Path, curve_episodes: int | None = None) -> dict[str
             step_peak = int(crows[peak]["step"])
             before = [float(r["mean_visual_reward"]) for r in rows
                       if int(r["step"]) <= step_peak]
-            real = (curve_episodes is None
-                    or fall_p(sr[peak], sr[-1], curve_episodes) < FALL_P_MAX)
-            if sr[-1] < sr[peak] - 0.2 and real and before and rewards[-1] > before[-1]:
+            fell = sr[-1] < sr[peak] - 0.2 and (
+                curve_episodes is None or fall_p(sr[peak], sr[-1], curve_episodes) < FALL_P_MAX)
+            if fell and before and rewards[-1] > before[-1]:
                 reasons.append(f"oracle success fell from {sr[peak]:.2f} to {sr[-1]:.2f} "
                                f"while the learned reward rose")
     out["exploitation_suspected"] = bool(reasons)
