@@ -601,7 +601,8 @@ def _add_study(sub: Any) -> None:
         action="append",
         default=[],
         metavar="key=value",
-        help="override a config key (YAML value), e.g. steps={pendulum: 500}",
+        help="override a config key (YAML value), e.g. steps={pendulum: 500}; a dotted key "
+        "sets one nested entry, e.g. overrides.sac.gamma=0.98",
     )
     sr.set_defaults(func=_cmd_study_run)
     ss = ssub.add_parser("status", help="print a study's progress from its files")

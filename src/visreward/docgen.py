@@ -143,7 +143,8 @@ def render_study_config() -> str:
         "`visreward study run CONFIG` validates every key on load and names every bad value "
         "in one error before any work starts. Presets: " + presets + " (in "
         "`src/visreward/configs/studies/`). `--override key=value` sets one key from the "
-        "command line.",
+        "command line, and a dotted key sets one entry inside a mapping and keeps the rest "
+        "(`--override overrides.sac.gamma=0.98`).",
         "",
         "| key | type | default | meaning |",
         "|---|---|---|---|",

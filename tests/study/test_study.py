@@ -27,6 +27,21 @@ def test_presets_load():
         assert load_config(name).name == name
 
 
+def test_a_dotted_override_sets_one_nested_entry():
+    base = load_config("robot-pusher-v2")
+    cfg = load_config("robot-pusher-v2", {"overrides.sac.gamma": 0.98, "seeds": [5]})
+    assert cfg.overrides["sac"] == {**base.overrides["sac"], "gamma": 0.98}
+    assert cfg.seeds == (5,) and cfg.steps == base.steps
+    new = load_config("quick", {"overrides.td3.tau": 0.01})  # a mapping that was not there
+    assert new.overrides["td3"] == {"tau": 0.01}
+    with pytest.raises(ConfigError, match="'name.x': name is 'quick', not a mapping"):
+        load_config("quick", {"name.x": 1})
+    with pytest.raises(ConfigError, match="'overrides..gamma' has an empty part"):
+        load_config("quick", {"overrides..gamma": 1})
+    with pytest.raises(ConfigError, match="overrides\\['sac'\\]: .*'gama'"):
+        load_config("robot-pusher-v2", {"overrides.sac.gama": 0.98})  # checked as any entry
+
+
 def test_config_errors_name_every_bad_value(tmp_path):
     bad = {"name": "x", "tasks": ["pendulm"], "algorithms": ["sac", "a2c"], "rewards": ["dense"],
            "seeds": [0], "steps": {"pendulm": -1}, "workrs": 2, "backend": "slurm"}

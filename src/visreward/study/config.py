@@ -489,8 +489,30 @@ def parse_config(d: Any, source: str = "<dict>") -> StudyConfig:
     return cfg
 
 
+def apply_overrides(d: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """``d`` with ``overrides`` applied, ``d`` unchanged. A plain key replaces that key's
+    value; a dotted key (``overrides.sac.gamma``) sets one entry inside the nested mappings
+    it names, creating those that are missing, and keeps their other entries."""
+    out = dict(d)
+    for key, value in overrides.items():
+        *path, leaf = key.split(".")
+        if not leaf or not all(path):
+            raise ConfigError(f"override key {key!r} has an empty part: use key or a.b.c")
+        node = out
+        for i, part in enumerate(path):
+            child = node.get(part, {})
+            if not isinstance(child, dict):
+                raise ConfigError(f"override {key!r}: {'.'.join(path[:i + 1])} is "
+                                  f"{child!r}, not a mapping of entries")
+            node[part] = dict(child)
+            node = node[part]
+        node[leaf] = value
+    return out
+
+
 def load_config(name_or_path: str, overrides: dict[str, Any] | None = None) -> StudyConfig:
-    """A preset name (``quick``, ``reduced``, ``paper``) or a YAML path, plus overrides."""
+    """A preset name (``quick``, ``reduced``, ``paper``) or a YAML path, plus overrides
+    (:func:`apply_overrides`: a dotted key sets one nested entry)."""
     path = Path(name_or_path)
     if name_or_path in PRESETS:
         text = resources.files("visreward").joinpath(f"configs/studies/{name_or_path}.yaml")
@@ -507,5 +529,5 @@ def load_config(name_or_path: str, overrides: dict[str, Any] | None = None) -> S
     except yaml.YAMLError as exc:
         raise ConfigError(f"{source}: not valid YAML: {exc}") from None
     if isinstance(d, dict) and overrides:
-        d = {**d, **overrides}
+        d = apply_overrides(d, overrides)
     return parse_config(d, source)
