@@ -1,4 +1,5 @@
 import json
+import re
 import shutil
 
 import pytest
@@ -34,11 +35,11 @@ def test_a_dotted_override_sets_one_nested_entry():
     assert cfg.seeds == (5,) and cfg.steps == base.steps
     new = load_config("quick", {"overrides.td3.tau": 0.01})  # a mapping that was not there
     assert new.overrides["td3"] == {"tau": 0.01}
-    with pytest.raises(ConfigError, match="'name.x': name is 'quick', not a mapping"):
+    with pytest.raises(ConfigError, match=re.escape("'name.x': name is 'quick', not a mapping")):
         load_config("quick", {"name.x": 1})
-    with pytest.raises(ConfigError, match="'overrides..gamma' has an empty part"):
+    with pytest.raises(ConfigError, match=re.escape("'overrides..gamma' has an empty part")):
         load_config("quick", {"overrides..gamma": 1})
-    with pytest.raises(ConfigError, match="overrides\\['sac'\\]: .*'gama'"):
+    with pytest.raises(ConfigError, match=r"overrides\['sac'\]: .*'gama'"):
         load_config("robot-pusher-v2", {"overrides.sac.gama": 0.98})  # checked as any entry
 
 
