@@ -307,11 +307,15 @@ def report(name: str, rows: list[dict[str, Any]]) -> None:
         print(f"  arm-object contact points over the {PUSH_STEPS} steps from the first contact: "
               f"median {np.median(points):.1f} (the corner holds 6, a capsule alone 3)")
     for label, ok in (("successes", True), ("failures", False)):
-        aims = [r["aim"] for r in rows if r["success"] == ok and r["aim"] is not None]
+        touched = [r for r in rows if r["success"] == ok and r["contact"] is not None]
+        aims = [r["aim"] for r in touched if r["aim"] is not None]
         if aims:
+            unmoved = len(touched) - len(aims)
             print(f"  {label}' aim (cosine of the first push to the goal): median "
                   f"{np.median(aims):.2f}, under 0.7 in {sum(a < 0.7 for a in aims)} "
-                  f"of {len(aims)}")
+                  f"of {len(aims)}" + (f" ({unmoved} more moved the object under 5 mm "
+                                       "in the 10 steps from contact: no aim)"
+                                       if unmoved else ""))
     for lo, hi in ((0.17, 0.2), (0.2, 0.25), (0.25, 0.3), (0.3, 0.4)):
         sel = (start >= lo) & (start < hi)
         if sel.any():

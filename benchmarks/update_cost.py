@@ -1,6 +1,7 @@
 """What each part of the demonstration recipe costs in the gradient update: SBX SAC's
 ``train`` call on the same replay buffer, with and without the LayerNorm critic, the
-demonstration rows of the batch and the BC term, timed side by side in one run.
+demonstration rows of the batch and the BC term, and REDQ's critic ensemble
+(``critic_subset``), timed side by side in one run.
 
     .venv/bin/python benchmarks/update_cost.py --task fetch-reach --repeat 5
 
@@ -32,6 +33,10 @@ VARIANTS: dict[str, dict[str, Any]] = {
                            "net_arch": [256, 256]},
     "recipe, [256, 256], batch 256": {"layer_norm": True, "demo_ratio": 0.5, "bc_weight": 5,
                                       "net_arch": [256, 256], "batch_size": 256},
+    **{f"that + REDQ {n} critics (target: min of 2)": {"layer_norm": True, "demo_ratio": 0.5,
+                                             "bc_weight": 5, "net_arch": [256, 256],
+                                             "batch_size": 256, "n_critics": n,
+                                             "critic_subset": 2} for n in (2, 4, 5, 10)},
 }
 """Name -> the changes from the task's entry."""
 
@@ -48,9 +53,13 @@ def _model(task: str, change: dict[str, Any], fill: int, seed: int) -> Any:
         kwargs["layer_norm"] = True
     if "net_arch" in change:
         kwargs["net_arch"] = change["net_arch"]
+    if "n_critics" in change:
+        kwargs["n_critics"] = change["n_critics"]
     params = {**params, "policy_kwargs": kwargs, "learning_starts": 0,
               **({"batch_size": change["batch_size"]} if "batch_size" in change else {}),
-              **({"bc_weight": change["bc_weight"]} if "bc_weight" in change else {})}
+              **({"bc_weight": change["bc_weight"]} if "bc_weight" in change else {}),
+              **({"critic_subset": change["critic_subset"]} if "critic_subset" in change
+                 else {})}
     spec = RunSpec(task=task, algo="sac", reward="dense", seed=seed, steps=10, engine="sbx")
     env = env_factory(spec, render=False)()
     ratio = change.get("demo_ratio", 0.0)

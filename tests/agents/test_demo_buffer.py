@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from visreward.agents import RunSpec
-from visreward.agents.algos import build_model, hyperparams
+from visreward.agents.algos import build_model, hyperparams, model_class
 from visreward.agents.checkpoints import checkpoints, load_buffer
 from visreward.agents.demo_buffer import (
     DemoReplayBuffer,
@@ -434,6 +434,88 @@ def test_the_bc_settings_change_the_actor_update_as_documented(demos, algo):
         assert mean[0] == pytest.approx(bc[0], rel=1e-6) and gap(mean[1], bc[1]) < 1e-6
     for _, _, critic in (zero, bc, filtered, half_decayed, mean):
         assert gap(critic, plain[2]) < 1e-6
+
+
+@needs_sbx
+def test_subset_min_takes_the_minimum_of_a_drawn_subset_of_critics():
+    """REDQ's target: the minimum over 2 of 4 critics, drawn by the key; over all 4 (or
+    subset 0) SBX's minimum."""
+    import jax
+    import jax.numpy as jnp
+
+    from visreward.agents.bc import subset_min
+
+    q = jnp.array([[[1.0]], [[2.0]], [[3.0]], [[4.0]]])  # 4 critics, 1 row
+    assert float(subset_min(q, jax.random.PRNGKey(0), 0)[0, 0]) == 1.0
+    assert float(subset_min(q, jax.random.PRNGKey(0), 4)[0, 0]) == 1.0
+    drawn = {float(subset_min(q, jax.random.PRNGKey(k), 2)[0, 0]) for k in range(40)}
+    assert drawn <= {1.0, 2.0, 3.0} and len(drawn) > 1  # never 4: the max of none of pairs
+
+
+@needs_sbx
+def test_critic_subset_makes_the_critic_redqs(tmp_path, demos):
+    """critic_subset 4 of 4 critics draws the whole ensemble, so its critic update is SBX's
+    bit for bit; 2 of 4 gives another critic. With it the actor's Q is the critics' mean,
+    so the actor's loss differs from the minimum's under the same critic. A run with it and
+    no BC term trains BCSAC, with no BC term (no NaN)."""
+    import jax
+    import sbx
+
+    from visreward.agents.bc import BCSAC
+
+    kw = {"policy_kwargs": {"net_arch": [32, 32], "n_critics": 4}}
+    model, _ = _bc_model("sac", demos, bc_weight=1.0, critic_subset=4, **kw)
+    assert isinstance(model, BCSAC) and model.critic_subset == 4
+    np.random.seed(0)
+    d = model.replay_buffer.sample(32)
+    args = (model.policy.actor_state, model.policy.qf_state, model.ent_coef_state,
+            d.observations.numpy(), d.actions.numpy(), d.next_observations.numpy(),
+            d.rewards.numpy().ravel(), d.dones.numpy().ravel(),
+            np.full(32, model.gamma, np.float32), jax.random.PRNGKey(3))
+
+    def critic(state):
+        return [np.asarray(x) for x in jax.tree_util.tree_leaves(state.params)]
+
+    sbx_qf, (sbx_loss, _), _ = sbx.SAC.update_critic(*args)
+    all_qf, (all_loss, _), _ = BCSAC.update_critic_subset(*args, 4)
+    _, (two_loss, _), _ = BCSAC.update_critic_subset(*args, 2)
+    assert float(all_loss) == pytest.approx(float(sbx_loss), rel=1e-6)
+    assert all(np.allclose(a, b, atol=1e-7) for a, b in zip(critic(all_qf), critic(sbx_qf),
+                                                           strict=True))
+    assert float(two_loss) != pytest.approx(float(sbx_loss), rel=1e-4)
+
+    obs, act = d.observations.numpy(), d.actions.numpy()
+    losses = [float(BCSAC.update_actor_bc(model.policy.actor_state, model.policy.qf_state,
+                                          model.ent_coef_state, obs, act,
+                                          jax.random.PRNGKey(5), 16, 1.0, False, False,
+                                          mean)[2]) for mean in (False, True)]
+    assert losses[0] > losses[1]  # -min Q above -mean Q
+
+    run = tmp_path / "run"  # no demonstrations, no BC term: REDQ's critic alone
+    train_run(RunSpec(task="pendulum", algo="sac", reward="dense", seed=0, steps=100,
+                      overrides={**TINY["sac"], "learning_starts": 50, "critic_subset": 2,
+                                 **kw}, eval_every=100, eval_episodes=1,
+                      checkpoint_every=100, engine="sbx"), run)
+    assert model_class("sac", "sbx", {"critic_subset": 2}) is BCSAC
+    _, plain = load_run(run)  # as the engine's SAC, which evaluates the same policy
+    assert plain.critic_subset == 2  # saved with the model
+    act, _ = plain.predict(np.zeros((1, 3), np.float32), deterministic=True)
+    assert np.isfinite(act).all()
+
+
+@pytest.mark.parametrize("over, message", [
+    ({"critic_subset": 1}, r"critic_subset=1 must be between 2 and policy_kwargs' n_critics"),
+    ({"critic_subset": 3}, r"critic_subset=3 must be between 2 .*n_critics \(2\)"),
+    ({"critic_subset": 2.5}, r"critic_subset must be an integer >= 0, got 2\.5"),
+])
+def test_a_bad_critic_subset_is_refused(over, message):
+    from visreward.agents.algos import check_hyperparams
+
+    with pytest.raises(ConfigError, match=message):
+        check_hyperparams("sac", {**TINY["sac"], **over}, "sbx")
+    with pytest.raises(ConfigError, match=r"critic_subset=2 is implemented for sac on "
+                                          r"engine 'sbx', not td3"):
+        check_hyperparams("td3", {"critic_subset": 2}, "sbx")
 
 
 @needs_sbx

@@ -46,12 +46,15 @@ def test_cli_startup_times_both_sides_and_prints_the_ratio(capsys):
 
 
 def test_update_cost_times_the_variants_side_by_side(capsys):
-    """The plain update and the whole recipe (which builds every lever of the others)."""
+    """The plain update, the whole recipe (which builds every lever of the others) and the
+    recipe with REDQ's critic."""
     bench = _load("update_cost")
     assert bench.main(["--task", "pendulum", "--fill", "300", "--calls", "2", "--repeat", "1",
-                       "--only", "plain,recipe (all three)"]) == 0
+                       "--only", "plain,recipe (all three),"
+                       "that + REDQ 4 critics (target: min of 2)"]) == 0
     text = capsys.readouterr().out
     assert "| plain |" in text and "| recipe (all three) |" in text and "| 1.00 |" in text
+    assert "| that + REDQ 4 critics (target: min of 2) |" in text
 
 
 def test_fetch_step_times_both_lookups_and_finds_the_same_observations(capsys):

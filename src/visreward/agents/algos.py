@@ -34,7 +34,7 @@ INTERVENE_KEYS = ("intervene_episodes", "intervene_share", "intervene_after")
 """Interventions as in HIL-SERL (:mod:`visreward.agents.interventions`)."""
 _OWN_KEYS = {"n_envs", "vec_env", "action_noise", "action_noise_std", "reward_scale",
              "bc_weight", "bc_qfilter", "bc_decay_steps", "bc_on_mean", "bc_pretrain_steps",
-             "critic_pretrain_steps", *INTERVENE_KEYS, *START_KEYS}
+             "critic_pretrain_steps", "critic_subset", *INTERVENE_KEYS, *START_KEYS}
 """``reward_scale``: the training rewards are multiplied by it (not the learning curve's
 oracle returns, nor the evaluation's). ``bc_weight`` (> 0) and ``bc_qfilter``: a
 behaviour-cloning term on the demonstration rows of the actor's batch (SAC, TD3 on SBX, with
@@ -44,7 +44,9 @@ mean action (SAC's mode), not its sample, so that it leaves the spread to SAC's 
 term. ``bc_pretrain_steps``: gradient steps of
 behaviour cloning on the demonstrations before RL (the same engine and algorithm).
 ``critic_pretrain_steps``: updates of the critic on the demonstrations alone after that
-(SAC on SBX; :func:`visreward.agents.bc.pretrain_critic`).
+(SAC on SBX; :func:`visreward.agents.bc.pretrain_critic`). ``critic_subset`` M >= 2: REDQ's
+critic (SAC on SBX, M <= ``policy_kwargs``' ``n_critics``): TD targets from the minimum of M
+target critics drawn per update, the actor's Q their mean (:mod:`visreward.agents.bc`).
 ``intervene_*``: the scripted expert takes over some early episodes
 (:mod:`visreward.agents.interventions`; off-policy runs with ``demo_ratio`` > 0).
 ``demo_start_*``: some training episodes start from demonstration states
@@ -165,10 +167,27 @@ def _check_bc(algo: str, params: dict[str, Any], engine: str, alone: bool = Fals
         raise ConfigError(f"bc_weight, bc_qfilter, bc_decay_steps, bc_on_mean and "
                           f"bc_pretrain_steps are implemented for "
                           f"{' and '.join(BC_ALGOS)} on engine 'sbx', not {algo} on {engine!r}")
+    _check_critic_subset(algo, params, engine, alone)
     c = _count(params, "critic_pretrain_steps")
     if c and (engine != "sbx" or algo != "sac"):
         raise ConfigError(f"critic_pretrain_steps={c} is implemented for sac on engine 'sbx', "
                           f"not {algo} on {engine!r}")
+
+
+def _check_critic_subset(algo: str, params: dict[str, Any], engine: str,
+                         alone: bool = False) -> None:
+    m = _count(params, "critic_subset")
+    if not m:
+        return
+    if engine != "sbx" or algo != "sac":
+        raise ConfigError(f"critic_subset={m} is implemented for sac on engine 'sbx', "
+                          f"not {algo} on {engine!r}")
+    n = (params.get("policy_kwargs") or {}).get("n_critics", 2)
+    if alone and "policy_kwargs" not in params:  # an entry may give n_critics
+        n = max(n, m)
+    if not 2 <= m <= n:
+        raise ConfigError(f"critic_subset={m} must be between 2 and policy_kwargs' "
+                          f"n_critics ({n}): the TD target's minimum over that many of them")
 
 
 def _count(params: dict[str, Any], key: str) -> int:
@@ -205,8 +224,9 @@ def _check_n_steps(algo: str, params: dict[str, Any]) -> None:
 
 def model_class(algo: str, engine: str, params: dict[str, Any]) -> Any:
     """The class a run of ``algo`` on ``engine`` with ``params`` trains and loads: the
-    engine's, or :class:`visreward.agents.bc.BCSAC` / ``BCTD3`` when ``bc_weight`` > 0."""
-    if params.get("bc_weight", 0):
+    engine's, or :class:`visreward.agents.bc.BCSAC` / ``BCTD3`` when ``bc_weight`` > 0 (and
+    ``BCSAC`` when ``critic_subset`` is set)."""
+    if params.get("bc_weight", 0) or params.get("critic_subset", 0):
         from visreward.agents.bc import BCSAC, BCTD3
 
         return {"sac": BCSAC, "td3": BCTD3}[algo]
@@ -253,7 +273,7 @@ def build_model(
             )
     except TypeError as exc:
         raise ConfigError(f"bad hyperparameter for {algo}: {exc}") from None
-    for key in BC_KEYS:  # attributes, saved with the model
+    for key in (*BC_KEYS, "critic_subset"):  # attributes, saved with the model
         if key in params:
             setattr(model, key, params[key])
     return model

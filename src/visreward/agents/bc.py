@@ -37,6 +37,14 @@ the values measured on Pusher came out near -4700 whatever the reward). That is 
 evaluation of the clone on the demonstrations' states, so that the first online updates,
 and the Q-filter, start from a critic that has learned what the demonstrated path is worth
 (the offline-to-online idea of AWAC and Cal-QL; beyond the paper).
+
+``critic_subset`` M (SAC on SBX; 0, the default: SBX's critic) makes the critic REDQ's
+(Chen et al. 2021), as RLPD uses it with demonstrations (Ball et al. 2023): the TD target
+is the minimum over M of the ``n_critics`` (``policy_kwargs``) target critics, drawn anew
+for every update, instead of over all of them, and the actor's Q (its loss, the BC term's
+scale, the Q-filter) is the mean over all critics instead of their minimum. A run with it
+trains :class:`BCSAC` with or without a BC term. :func:`pretrain_critic` keeps SBX's
+update.
 """
 
 from __future__ import annotations
@@ -154,20 +162,31 @@ def _clone_steps(actor_state: Any, obs: jax.Array, actions: jax.Array, idx: jax.
     return state, key, losses
 
 
-def _min_q(qf_state: Any, dropout_key: jax.Array) -> Any:
-    """(obs, act) -> the critics' minimum, (N, 1)."""
+def _min_q(qf_state: Any, dropout_key: jax.Array, mean: bool = False) -> Any:
+    """(obs, act) -> the critics' minimum (``mean``: their mean, REDQ's actor), (N, 1)."""
     def q_min(obs: jax.Array, act: jax.Array) -> jax.Array:
         q = qf_state.apply_fn(qf_state.params, obs, act, rngs={"dropout": dropout_key})
-        return jnp.min(q, axis=0)
+        return jnp.mean(q, axis=0) if mean else jnp.min(q, axis=0)
 
     return q_min
+
+
+def subset_min(q: jax.Array, key: jax.Array, subset: int) -> jax.Array:
+    """The minimum over ``subset`` critics of ``q`` (n_critics, N, 1), drawn without
+    replacement by ``key`` (REDQ's target); ``subset`` 0: over all."""
+    if subset:
+        q = q[jax.random.permutation(key, q.shape[0])[:subset]]
+    return jnp.min(q, axis=0)
 
 
 def _bc_term(q_min: Any, observations: jax.Array, actions: jax.Array, pi: jax.Array,
              min_qf_pi: jax.Array, n_demo: int, bc_weight: jax.Array,
              qfilter: bool) -> jax.Array:
     """The BC term of the module docstring on the first ``n_demo`` rows (with the Q-filter:
-    only where the critic rates the demonstration action above the actor's)."""
+    only where the critic rates the demonstration action above the actor's); 0 without
+    demonstration rows (a run with no BC term)."""
+    if not n_demo:
+        return jnp.zeros(())
     err = _bc_error(pi[:n_demo], actions[:n_demo])
     if qfilter:
         q_demo = q_min(observations[:n_demo], actions[:n_demo])[:, 0]
@@ -186,8 +205,13 @@ class _WithBC:
     bc_qfilter: bool = False
     bc_decay_steps: int = 0
     bc_on_mean: bool = False
+    critic_subset: int = 0
     num_timesteps: int
     replay_buffer: Any
+
+    def _loop_options(self) -> dict[str, Any]:
+        """The class's own static arguments of ``_bc_train`` (none here)."""
+        return {}
 
     def train(self, gradient_steps: int, batch_size: int) -> None:
         n_demo = int(getattr(self.replay_buffer, "demo_per_batch", 0))
@@ -196,7 +220,7 @@ class _WithBC:
                                           int(self.num_timesteps)))
         loop = partial(type(self)._bc_train, n_demo=n_demo,  # type: ignore[attr-defined]
                        bc_weight=weight, qfilter=bool(self.bc_qfilter),
-                       on_mean=bool(self.bc_on_mean))
+                       on_mean=bool(self.bc_on_mean), **self._loop_options())
         self.__dict__["_train"] = loop  # shadows the class's loop for this call
         try:
             super().train(gradient_steps, batch_size)  # type: ignore[misc]
@@ -205,17 +229,47 @@ class _WithBC:
 
 
 class BCSAC(_WithBC, SAC):
-    """SBX's SAC whose actor also clones the batch's demonstration actions (see the module
-    docstring)."""
+    """SBX's SAC whose actor also clones the batch's demonstration actions, and whose critic
+    may be REDQ's (``critic_subset``; see the module docstring)."""
+
+    def _loop_options(self) -> dict[str, Any]:
+        return {"subset": int(self.critic_subset)}
 
     @staticmethod
-    @partial(jax.jit, static_argnames=["n_demo", "qfilter", "on_mean"])
+    @partial(jax.jit, static_argnames=["subset"])
+    def update_critic_subset(actor_state: Any, qf_state: Any, ent_coef_state: Any,
+                             observations: jax.Array, actions: jax.Array,
+                             next_observations: jax.Array, rewards: jax.Array,
+                             dones: jax.Array, discounts: jax.Array, key: jax.Array,
+                             subset: int) -> Any:
+        """SBX SAC's ``update_critic`` with the TD target's minimum over ``subset`` target
+        critics drawn for this update (:func:`subset_min`)."""
+        key, noise_key, target_key, current_key = jax.random.split(key, 4)  # SBX's keys
+        subset_key = jax.random.fold_in(target_key, 1)
+        dist = actor_state.apply_fn(actor_state.params, next_observations)
+        next_actions = dist.sample(seed=noise_key)
+        next_log_prob = dist.log_prob(next_actions)
+        alpha = ent_coef_state.apply_fn({"params": ent_coef_state.params})
+        q_next = qf_state.apply_fn(qf_state.target_params, next_observations, next_actions,
+                                   rngs={"dropout": target_key})
+        v_next = subset_min(q_next, subset_key, subset) - alpha * next_log_prob[:, None]
+        target = rewards[:, None] + (1 - dones[:, None]) * discounts[:, None] * v_next
+
+        def mse(params: flax.core.FrozenDict) -> jax.Array:
+            q = qf_state.apply_fn(params, observations, actions, rngs={"dropout": current_key})
+            return 0.5 * ((target - q) ** 2).mean(axis=1).sum()
+
+        loss, grads = jax.value_and_grad(mse)(qf_state.params)
+        return qf_state.apply_gradients(grads=grads), (loss, alpha), key
+
+    @staticmethod
+    @partial(jax.jit, static_argnames=["n_demo", "qfilter", "on_mean", "mean_q"])
     def update_actor_bc(actor_state: Any, qf_state: Any, ent_coef_state: Any,
                         observations: jax.Array, actions: jax.Array, key: jax.Array,
                         n_demo: int, bc_weight: jax.Array, qfilter: bool,
-                        on_mean: bool = False) -> Any:
+                        on_mean: bool = False, mean_q: bool = False) -> Any:
         key, dropout_key, noise_key = jax.random.split(key, 3)
-        q_min = _min_q(qf_state, dropout_key)
+        q_min = _min_q(qf_state, dropout_key, mean_q)
 
         def actor_loss(params: flax.core.FrozenDict) -> tuple[jax.Array, jax.Array]:
             dist = actor_state.apply_fn(params, observations)
@@ -236,13 +290,19 @@ class BCSAC(_WithBC, SAC):
 
     @classmethod
     @partial(jax.jit, static_argnames=["cls", "gradient_steps", "policy_delay",
-                                       "policy_delay_offset", "n_demo", "qfilter", "on_mean"])
+                                       "policy_delay_offset", "n_demo", "qfilter", "on_mean",
+                                       "subset"])
     def _bc_train(cls, tau: float, target_entropy: Any, gradient_steps: int, data: Any,
                   policy_delay: int, policy_delay_offset: int, qf_state: Any, actor_state: Any,
                   ent_coef_state: Any, key: jax.Array, *, n_demo: int, bc_weight: jax.Array,
-                  qfilter: bool, on_mean: bool = False) -> Any:
+                  qfilter: bool, on_mean: bool = False, subset: int = 0) -> Any:
         """SBX SAC's ``_train`` (the same loop of critic, target and delayed actor updates
-        over the batches of ``data``), the actor's update with the BC term."""
+        over the batches of ``data``), the actor's update with the BC term; ``subset`` > 0:
+        REDQ's critic update and actor's Q."""
+        def critic_update(*args: Any) -> Any:
+            if subset:
+                return cls.update_critic_subset(*args, subset)
+            return cls.update_critic(*args)
         batch_size = data.observations.shape[0] // gradient_steps
         zero = jnp.array(0.0)
         info0 = {"actor_loss": zero, "qf_loss": zero, "ent_coef_loss": zero,
@@ -255,7 +315,7 @@ class BCSAC(_WithBC, SAC):
                 return jax.lax.dynamic_slice_in_dim(x, i * batch_size, batch_size)
 
             obs, act = rows(data.observations), rows(data.actions)
-            qf, (qf_loss, ent_value), k = cls.update_critic(
+            qf, (qf_loss, ent_value), k = critic_update(
                 carry["actor_state"], carry["qf_state"], carry["ent_coef_state"], obs, act,
                 rows(data.next_observations), rows(data.rewards), rows(data.dones),
                 rows(data.discounts), carry["key"])
@@ -265,7 +325,7 @@ class BCSAC(_WithBC, SAC):
                 a_state, q_state, e_state, k = operand
                 a_state, q_state, a_loss, k, entropy = cls.update_actor_bc(
                     a_state, q_state, e_state, obs, act, k, n_demo, bc_weight, qfilter,
-                    on_mean)
+                    on_mean, bool(subset))
                 e_state, e_loss = cls.update_temperature(target_entropy, e_state, entropy)
                 return a_state, q_state, e_state, a_loss, e_loss, k
 
