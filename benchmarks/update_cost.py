@@ -11,7 +11,7 @@ buffer holds ``--fill`` random transitions and, for the demonstration variants, 
 number of random demonstration rows. The variants are timed in turn, ``--calls`` train
 calls each after a warm-up call (JAX's compile), repeated ``--repeat`` times; prints the
 median ms per train call and per environment step (the entry's ``train_freq``) and the
-ratio to the plain variant.
+ratio to the first variant (``plain`` unless ``--only`` names another first).
 """
 
 from __future__ import annotations
@@ -90,6 +90,20 @@ def _model(task: str, change: dict[str, Any], fill: int, seed: int) -> Any:
     return model
 
 
+def _variants(only: str) -> list[str]:
+    """``--only``'s comma-separated names, where a name may hold commas itself
+    ("recipe, [256, 256]"): at each place the longest variant's name that fits."""
+    names, rest = [], only.strip()
+    while rest:
+        fits = [v for v in VARIANTS if rest == v or rest.startswith(v + ",")]
+        if not fits:
+            raise SystemExit(f"update_cost: no variant at {rest!r}; the variants: "
+                             + "; ".join(VARIANTS))
+        names.append(max(fits, key=len))
+        rest = rest[len(names[-1]) + 1:].strip()
+    return names
+
+
 def time_calls(model: Any, calls: int) -> float:
     """Median seconds of one ``train`` call (the entry's gradient steps and batch size)."""
     steps, batch = int(model.gradient_steps), int(model.batch_size)
@@ -116,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
     set_xla_threads(args.threads)  # before JAX's first import, as a run's worker does
     from visreward.agents.algos import hyperparams
 
-    names = args.only.split(",") if args.only else list(VARIANTS)
+    names = _variants(args.only) if args.only else list(VARIANTS)
     models = {n: _model(args.task, VARIANTS[n], args.fill, 0) for n in names}
     runs: dict[str, list[float]] = {n: [] for n in names}
     for _ in range(args.repeat):
@@ -125,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
     freq = int(hyperparams("sac", args.task).get("train_freq", 1))
     base = statistics.median(runs[names[0]])
     print(f"{args.task} SAC on SBX, median of {args.repeat} x {args.calls} train calls")
-    print("| variant | ms per train call | ms per env step | x plain |")
+    print(f"| variant | ms per train call | ms per env step | x {names[0]} |")
     print("|---|---|---|---|")
     for n in names:
         ms = 1000 * statistics.median(runs[n])
