@@ -455,7 +455,7 @@ def test_subset_min_takes_the_minimum_of_a_drawn_subset_of_critics():
 @needs_sbx
 def test_critic_subset_makes_the_critic_redqs(tmp_path, demos):
     """critic_subset 4 of 4 critics draws the whole ensemble, so its critic update is SBX's
-    bit for bit; 2 of 4 gives another critic. With it the actor's Q is the critics' mean,
+    (to float tolerance); 2 of 4 gives another critic. With it the actor's Q is the critics' mean,
     so the actor's loss differs from the minimum's under the same critic. A run with it and
     no BC term trains BCSAC, with no BC term (no NaN)."""
     import jax
