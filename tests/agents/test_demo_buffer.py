@@ -449,7 +449,7 @@ def test_subset_min_takes_the_minimum_of_a_drawn_subset_of_critics():
     assert float(subset_min(q, jax.random.PRNGKey(0), 0)[0, 0]) == 1.0
     assert float(subset_min(q, jax.random.PRNGKey(0), 4)[0, 0]) == 1.0
     drawn = {float(subset_min(q, jax.random.PRNGKey(k), 2)[0, 0]) for k in range(40)}
-    assert drawn <= {1.0, 2.0, 3.0} and len(drawn) > 1  # never 4: the max of none of pairs
+    assert drawn <= {1.0, 2.0, 3.0} and len(drawn) > 1  # never 4: no pair has 4 as its min
 
 
 @needs_sbx

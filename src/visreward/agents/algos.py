@@ -133,6 +133,7 @@ def check_hyperparams(algo: str, params: dict[str, Any], engine: str = DEFAULT_E
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not v > 0:
             raise ConfigError(f"{key} must be a number > 0, got {v!r}")
     _check_bc(algo, params, engine, alone)
+    _check_critic_subset(algo, params, engine, alone)
     _check_interventions(algo, params)
     _check_n_steps(algo, params)
     if bad:
@@ -167,10 +168,13 @@ def _check_bc(algo: str, params: dict[str, Any], engine: str, alone: bool = Fals
         raise ConfigError(f"bc_weight, bc_qfilter, bc_decay_steps, bc_on_mean and "
                           f"bc_pretrain_steps are implemented for "
                           f"{' and '.join(BC_ALGOS)} on engine 'sbx', not {algo} on {engine!r}")
-    _check_critic_subset(algo, params, engine, alone)
-    c = _count(params, "critic_pretrain_steps")
-    if c and (engine != "sbx" or algo != "sac"):
-        raise ConfigError(f"critic_pretrain_steps={c} is implemented for sac on engine 'sbx', "
+    _sac_on_sbx("critic_pretrain_steps", _count(params, "critic_pretrain_steps"), algo, engine)
+
+
+def _sac_on_sbx(key: str, value: int, algo: str, engine: str) -> None:
+    """A key implemented for SAC on SBX alone, refused elsewhere when ``value`` is set."""
+    if value and (engine != "sbx" or algo != "sac"):
+        raise ConfigError(f"{key}={value} is implemented for sac on engine 'sbx', "
                           f"not {algo} on {engine!r}")
 
 
@@ -179,9 +183,7 @@ def _check_critic_subset(algo: str, params: dict[str, Any], engine: str,
     m = _count(params, "critic_subset")
     if not m:
         return
-    if engine != "sbx" or algo != "sac":
-        raise ConfigError(f"critic_subset={m} is implemented for sac on engine 'sbx', "
-                          f"not {algo} on {engine!r}")
+    _sac_on_sbx("critic_subset", m, algo, engine)
     n = (params.get("policy_kwargs") or {}).get("n_critics", 2)
     if alone and "policy_kwargs" not in params:  # an entry may give n_critics
         n = max(n, m)

@@ -205,7 +205,6 @@ class _WithBC:
     bc_qfilter: bool = False
     bc_decay_steps: int = 0
     bc_on_mean: bool = False
-    critic_subset: int = 0
     num_timesteps: int
     replay_buffer: Any
 
@@ -231,6 +230,8 @@ class _WithBC:
 class BCSAC(_WithBC, SAC):
     """SBX's SAC whose actor also clones the batch's demonstration actions, and whose critic
     may be REDQ's (``critic_subset``; see the module docstring)."""
+
+    critic_subset: int = 0
 
     def _loop_options(self) -> dict[str, Any]:
         return {"subset": int(self.critic_subset)}
