@@ -162,13 +162,14 @@ def _clone_steps(actor_state: Any, obs: jax.Array, actions: jax.Array, idx: jax.
     return state, key, losses
 
 
-def _min_q(qf_state: Any, dropout_key: jax.Array, mean: bool = False) -> Any:
-    """(obs, act) -> the critics' minimum (``mean``: their mean, REDQ's actor), (N, 1)."""
-    def q_min(obs: jax.Array, act: jax.Array) -> jax.Array:
+def _actor_q(qf_state: Any, dropout_key: jax.Array, mean: bool = False) -> Any:
+    """(obs, act) -> the Q the actor reads, (N, 1): the critics' minimum, or with ``mean``
+    their mean (REDQ's actor)."""
+    def actor_q(obs: jax.Array, act: jax.Array) -> jax.Array:
         q = qf_state.apply_fn(qf_state.params, obs, act, rngs={"dropout": dropout_key})
         return jnp.mean(q, axis=0) if mean else jnp.min(q, axis=0)
 
-    return q_min
+    return actor_q
 
 
 def subset_min(q: jax.Array, key: jax.Array, subset: int) -> jax.Array:
@@ -179,7 +180,7 @@ def subset_min(q: jax.Array, key: jax.Array, subset: int) -> jax.Array:
     return jnp.min(q, axis=0)
 
 
-def _bc_term(q_min: Any, observations: jax.Array, actions: jax.Array, pi: jax.Array,
+def _bc_term(actor_q: Any, observations: jax.Array, actions: jax.Array, pi: jax.Array,
              min_qf_pi: jax.Array, n_demo: int, bc_weight: jax.Array,
              qfilter: bool) -> jax.Array:
     """The BC term of the module docstring on the first ``n_demo`` rows (with the Q-filter:
@@ -189,7 +190,7 @@ def _bc_term(q_min: Any, observations: jax.Array, actions: jax.Array, pi: jax.Ar
         return jnp.zeros(())
     err = _bc_error(pi[:n_demo], actions[:n_demo])
     if qfilter:
-        q_demo = q_min(observations[:n_demo], actions[:n_demo])[:, 0]
+        q_demo = actor_q(observations[:n_demo], actions[:n_demo])[:, 0]
         keep = jax.lax.stop_gradient(q_demo > min_qf_pi[:n_demo, 0])
         err = err * keep.astype(err.dtype)
     scale = jax.lax.stop_gradient(jnp.abs(min_qf_pi).mean())
@@ -270,17 +271,17 @@ class BCSAC(_WithBC, SAC):
                         n_demo: int, bc_weight: jax.Array, qfilter: bool,
                         on_mean: bool = False, mean_q: bool = False) -> Any:
         key, dropout_key, noise_key = jax.random.split(key, 3)
-        q_min = _min_q(qf_state, dropout_key, mean_q)
+        actor_q = _actor_q(qf_state, dropout_key, mean_q)
 
         def actor_loss(params: flax.core.FrozenDict) -> tuple[jax.Array, jax.Array]:
             dist = actor_state.apply_fn(params, observations)
             pi = dist.sample(seed=noise_key)
             log_prob = dist.log_prob(pi).reshape(-1, 1)
-            min_qf_pi = q_min(observations, pi)
+            min_qf_pi = actor_q(observations, pi)
             ent_coef_value = ent_coef_state.apply_fn({"params": ent_coef_state.params})
             loss = (ent_coef_value * log_prob - min_qf_pi).mean()
             cloned = dist.mode() if on_mean else pi  # on the mean: the spread left to alpha
-            bc = _bc_term(q_min, observations, actions, cloned, min_qf_pi, n_demo, bc_weight,
+            bc = _bc_term(actor_q, observations, actions, cloned, min_qf_pi, n_demo, bc_weight,
                           qfilter)
             return loss + bc, -log_prob.mean()
 
@@ -361,12 +362,12 @@ class BCTD3(_WithBC, TD3):
                         actions: jax.Array, key: jax.Array, n_demo: int, bc_weight: jax.Array,
                         qfilter: bool) -> Any:
         key, dropout_key = jax.random.split(key)
-        q_min = _min_q(qf_state, dropout_key)
+        actor_q = _actor_q(qf_state, dropout_key)
 
         def actor_loss(params: flax.core.FrozenDict) -> jax.Array:
             pi = actor_state.apply_fn(params, observations)
-            min_qf_pi = q_min(observations, pi)
-            return -min_qf_pi.mean() + _bc_term(q_min, observations, actions, pi, min_qf_pi,
+            min_qf_pi = actor_q(observations, pi)
+            return -min_qf_pi.mean() + _bc_term(actor_q, observations, actions, pi, min_qf_pi,
                                                 n_demo, bc_weight, qfilter)
 
         value, grads = jax.value_and_grad(actor_loss)(actor_state.params)
