@@ -312,7 +312,7 @@ def test_the_curve_ends_with_the_final_model(tmp_path):
     train_run(spec, out, on_curve=lambda row: seen.append(row["step"]) or True)
     assert seen == [100, 200]  # the held final point still goes to the hook (tune's pruner)
     last = list(csv.DictReader((out / "curve.csv").open()))[-1]
-    assert int(last["step"]) == 200
+    assert int(last["step"]) == 200 and float(last["mean_train_length"]) == 100  # full episodes
     _, model = load_run(out)
     env = env_factory(spec, render=False)()
     *_, final = run_oracle_episodes(model, env, get_task("pendulum"), [CURVE_SEED])

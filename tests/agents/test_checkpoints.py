@@ -12,6 +12,7 @@ import zipfile
 import numpy as np
 import pytest
 
+from visreward.agents.callbacks import PROGRESS_FILE, RunProgress
 from visreward.agents.checkpoints import (
     KEEP,
     checkpoints,
@@ -46,6 +47,43 @@ def test_last_two_checkpoints_are_kept_as_units(tmp_path):
         # transition, so a periodic checkpoint holds one less than the final one
         assert state["buffer_size"] == (r.step if r.step == 300 else r.step - 1)
     assert not [p for p in (out / "checkpoints").iterdir() if ".tmp" in p.name]
+
+
+def test_an_interrupted_run_says_how_far_it_got(tmp_path):
+    out = _interrupted(tmp_path)
+    row = json.loads((out / PROGRESS_FILE).read_text())
+    assert row["step"] == row["steps"] == 300 and row["left_s"] == 0 and row["steps_per_s"] > 0
+
+
+def test_progress_is_written_every_interval_and_printed_when_due(tmp_path, capsys):
+    """Real SAC on Pendulum: the file follows each interval and training's end; a line is
+    printed only once ``log_every_s`` has passed (0: at every write; 1 hour: never)."""
+    from stable_baselines3 import SAC
+
+    from visreward.agents.spec import env_factory
+
+    model = SAC("MlpPolicy", env_factory(tiny_spec("sac"))(), learning_starts=10_000, seed=0)
+    steps = []
+
+    class Seen(RunProgress):
+        def write(self):
+            row = super().write()
+            steps.append(row["step"])
+            return row
+
+    model.learn(250, callback=Seen(tmp_path / "p.json", 100, 1000, "x/seed0", log_every_s=0))
+    assert steps == [100, 200, 250]
+    row = json.loads((tmp_path / "p.json").read_text())
+    assert row["steps"] == 1000
+    assert row["left_s"] == pytest.approx(750 / row["steps_per_s"], abs=0.06)  # both rounded
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 3 and lines[-1].endswith("x/seed0: step 250 of 1000 (25%), "
+                                                  f"{row['steps_per_s']:.1f} steps/s, about "
+                                                  f"{row['left_s'] / 60:.1f} min left")
+    model.learn(100, reset_num_timesteps=False,
+                callback=RunProgress(tmp_path / "p.json", 100, 1000, "x", log_every_s=3600))
+    assert json.loads((tmp_path / "p.json").read_text())["step"] == 350
+    assert capsys.readouterr().out == ""
 
 
 def test_the_buffer_is_saved_as_its_filled_rows_and_loads_whole(tmp_path):

@@ -1,6 +1,7 @@
 """Demonstration starts (visreward.agents.demo_starts): training episodes replayed to a
 demonstration's state, on real Pendulum and Pusher episodes and a real Pendulum run."""
 
+import csv
 import dataclasses
 import json
 import pickle
@@ -154,3 +155,7 @@ def test_a_run_starts_its_training_episodes_from_the_demonstrations(tmp_path, de
         rb = pickle.load(f)
     ends = np.flatnonzero(rb.timeouts[:300, 0])
     assert len(ends) >= 3 and np.all(np.diff(ends) < 100)  # every episode cut short
+    # the curve's training columns count those learner steps: a return per step compares
+    # with a run of full episodes, the return alone does not
+    last = list(csv.DictReader((tmp_path / "run" / "curve.csv").open()))[-1]
+    assert 50 <= float(last["mean_train_length"]) < 100

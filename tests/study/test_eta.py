@@ -1,7 +1,8 @@
 import pytest
 
+from visreward.agents.callbacks import format_left
 from visreward.agents.spec import RunSpec
-from visreward.study.eta import CostModel, format_left, time_left
+from visreward.study.eta import CostModel, time_left
 from visreward.study.runner import Progress
 
 

@@ -1,4 +1,5 @@
-"""Training callbacks: oracle learning curve, reward health, resumable checkpoints."""
+"""Training callbacks: oracle learning curve, reward health, resumable checkpoints, and how
+far a run is (``progress.json``)."""
 
 from __future__ import annotations
 
@@ -16,9 +17,11 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from visreward.agents.checkpoints import save_checkpoint
 from visreward.agents.episodes import run_test_episode
-from visreward.io import atomic_path
+from visreward.io import atomic_path, write_json_atomic
 from visreward.tasks import Task, episode_length, episode_success
 
+PROGRESS_FILE = "progress.json"
+"""A run folder's file of how far the run is (:class:`RunProgress`)."""
 CURVE_FIELDS = (
     "step",
     "success_rate",
@@ -27,9 +30,14 @@ CURVE_FIELDS = (
     "mean_train_return",
     "wall_s",
     "mean_final_measure",
+    "mean_train_length",
 )
 """``mean_final_measure``: the oracle measure (|phi| or distance) at the episodes' last step,
-the tie-break of ``visreward tune``; a curve written before it was added lacks it."""
+the tie-break of ``visreward tune``. ``mean_train_return`` and ``mean_train_length``: the
+return and the learner's steps of the last training episodes (SB3's episode buffer, up to
+100); an episode started from a demonstration's step k has only 100 - k learner steps, so
+compare runs with other starts by the return per step (their ratio). A curve written before
+a column was added lacks it."""
 HEALTH_FIELDS = (
     "step",
     "tp",
@@ -212,6 +220,7 @@ class LearningCurve(_Periodic):
                                                       self.seeds)
         buf: Any = self.model.ep_info_buffer or []
         train_ret = float(np.mean([e["r"] for e in buf])) if buf else float("nan")
+        train_len = float(np.mean([e["l"] for e in buf])) if buf else float("nan")
         row = {
             "step": self.num_timesteps,
             "success_rate": float(np.mean(succ)),
@@ -220,6 +229,7 @@ class LearningCurve(_Periodic):
             "mean_train_return": train_ret,
             "wall_s": round(self.start_wall + time.perf_counter() - self._t0, 2),
             "mean_final_measure": float(np.mean(final)),
+            "mean_train_length": train_len,
         }
         _append_csv(self.path, CURVE_FIELDS, row)
         self.last_step = self.num_timesteps
@@ -329,3 +339,65 @@ class Checkpoint(_Periodic):
     def save(self) -> None:
         save_checkpoint(self.model, self.folder, self.extra() if self.extra else None,
                         self.write_files)
+
+
+def format_left(seconds: float | None) -> str:
+    """Time left as a reader wants it: ``?`` when unknown, minutes otherwise.
+
+    >>> format_left(None), format_left(90), format_left(3 * 3600)
+    ('?', '1.5 min', '180 min')
+    """
+    if seconds is None:
+        return "?"
+    return f"{seconds / 60:.0f} min" if seconds >= 600 else f"{seconds / 60:.1f} min"
+
+
+def progress_line(row: dict[str, Any]) -> str:
+    """One line from a ``progress.json`` row: the step, the share done, the speed and the
+    time left at that speed."""
+    share = 100 * row["step"] / max(row["steps"], 1)
+    return (f"step {row['step']} of {row['steps']} ({share:.0f}%), {row['steps_per_s']:.1f} "
+            f"steps/s, about {format_left(row['left_s'])} left")
+
+
+class RunProgress(_Periodic):
+    """Every ``every`` steps, ``progress.json``: the step, the run's steps, this training
+    session's steps/s (from its first step or its resume, cloning not counted), the time
+    left at that speed and when it was written; and a line on stdout (``[run HH:MM:SS]``)
+    at most every ``log_every_s`` seconds, so a long run says in a study's log and in
+    ``visreward study status`` how far it is before it ends. A run shorter than
+    ``log_every_s`` prints nothing."""
+
+    def __init__(self, path: Path, every: int, total: int, label: str,
+                 log_every_s: float = 300.0) -> None:
+        super().__init__(every)
+        self.path, self.total, self.label, self.log_every_s = path, total, label, log_every_s
+        self._t0 = self._last_line = 0.0
+        self._step0 = 0
+
+    def _on_training_start(self) -> None:
+        super()._on_training_start()
+        self._t0 = self._last_line = time.perf_counter()
+        self._step0 = self.model.num_timesteps
+
+    def _on_step(self) -> bool:
+        if self._due():
+            self.write()
+        return True
+
+    def _on_training_end(self) -> None:
+        self.write()
+
+    def write(self) -> dict[str, Any]:
+        now = time.perf_counter()
+        sps = (self.num_timesteps - self._step0) / max(now - self._t0, 1e-9)
+        left = (self.total - self.num_timesteps) / sps if sps > 0 else None
+        row = {"step": self.num_timesteps, "steps": self.total, "steps_per_s": round(sps, 2),
+               "left_s": None if left is None else round(max(left, 0.0), 1),
+               "written": time.strftime("%Y-%m-%d %H:%M:%S")}
+        write_json_atomic(self.path, row)
+        if now - self._last_line >= self.log_every_s:
+            self._last_line = now
+            print(f"[run {time.strftime('%H:%M:%S')}] {self.label}: {progress_line(row)}",
+                  flush=True)
+        return row

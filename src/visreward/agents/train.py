@@ -37,10 +37,12 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from visreward.agents.algos import build_model, check_hyperparams, model_class
 from visreward.agents.callbacks import (
+    PROGRESS_FILE,
     Checkpoint,
     CurveHook,
     LearningCurve,
     RewardHealth,
+    RunProgress,
     first_point_at,
     time_to_skill,
     truncate_csv,
@@ -442,8 +444,11 @@ def _callbacks(spec: RunSpec, out: Path, classifier: FrameClassifier | None,
                refiner: RefinementCallback | None, curve: LearningCurve,
                checkpoint: Checkpoint) -> CallbackList:
     """The refiner (first: it stores each step's embedding before anything else reads
-    it), the learning curve, the checkpoints and a visual run's reward health."""
-    callbacks: list[Any] = [curve, checkpoint]
+    it), the learning curve, the checkpoints, how far the run is (every 1% of its steps,
+    at least 100) and a visual run's reward health."""
+    progress = RunProgress(out / PROGRESS_FILE, max(spec.steps // 100, 100), spec.steps,
+                           spec.slug)
+    callbacks: list[Any] = [curve, checkpoint, progress]
     if refiner is not None:
         callbacks.insert(0, refiner)
     health = _health_callback(spec, out, classifier, refiner)

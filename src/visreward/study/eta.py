@@ -86,7 +86,3 @@ def time_left(
     return total / max(workers, 1)
 
 
-def format_left(seconds: float | None) -> str:
-    if seconds is None:
-        return "?"
-    return f"{seconds / 60:.0f} min" if seconds >= 600 else f"{seconds / 60:.1f} min"

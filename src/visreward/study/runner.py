@@ -14,6 +14,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from visreward.agents.callbacks import PROGRESS_FILE, format_left, progress_line
 from visreward.agents.spec import RunSpec
 from visreward.errors import VisrewardError
 from visreward.io import ensure_dir, read_json, remove_leftovers, write_json_atomic
@@ -22,7 +23,7 @@ from visreward.provenance import provenance
 from visreward.rewards import get_reward
 from visreward.study.backends import make_backend, threads_per_worker
 from visreward.study.config import StudyConfig
-from visreward.study.eta import CostModel, format_left, time_left
+from visreward.study.eta import CostModel, time_left
 from visreward.study.store import Store
 from visreward.study.units import execute_run
 from visreward.study.work import RunItem, driver_plugins
@@ -505,6 +506,19 @@ def current_results(out: str | Path, cfg: StudyConfig | None = None) -> list[Pat
     return [store.run_dir(s.slug) / "result.json" for s, st in states if st == "done"]
 
 
+def _progress(run_dir: Path, state: str) -> str:
+    """A started run's last ``progress.json``, as ``: step 5500 of 100000 (6%), ...``, or
+    nothing (no such file yet, a damaged one, or a run not started)."""
+    path = run_dir / PROGRESS_FILE
+    if state != "started" or not path.exists():
+        return ""
+    try:
+        row = read_json(path)
+        return f": {progress_line(row)} (written {row['written']})"
+    except (VisrewardError, KeyError, TypeError):
+        return ""
+
+
 def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
     """The runs' states from the files alone, and the time left on the study's workers
     (costed by the speed of its finished runs; a started run counts in full)."""
@@ -516,7 +530,7 @@ def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
     for spec, st in pairs:
         counts[st] += 1
         if st in ("started", "failed", "stale", "extend"):
-            lines.append(f"  {st:8s} {spec.slug}")
+            lines.append(f"  {st:8s} {spec.slug}{_progress(store.run_dir(spec.slug), st)}")
     head = (
         f"{cfg.name}: {counts['done']} done, {counts['extend']} to continue, "
         f"{counts['stale']} stale, "
