@@ -211,6 +211,7 @@ def test_a_damaged_result_resumes_instead_of_crashing(study, tmp_path):
     assert st.returncode == 0 and "1 done" in st.stdout and "started" in st.stdout, st.stdout
     # the started run's line says how far it got, from its progress.json
     assert "pendulum/sac/dense/seed0: step 200 of 200 (100%)" in st.stdout, st.stdout
+    assert "about 0.0 min left" in st.stdout  # what that progress says it has left: nothing
     assert cli("study", "report", str(study)).returncode == 0
     r = cli("study", "run", str(cfg), "--out", str(study))
     assert r.returncode == 0, r.stderr[-3000:]

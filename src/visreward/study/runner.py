@@ -506,31 +506,36 @@ def current_results(out: str | Path, cfg: StudyConfig | None = None) -> list[Pat
     return [store.run_dir(s.slug) / "result.json" for s, st in states if st == "done"]
 
 
-def _progress(run_dir: Path, state: str) -> str:
-    """A started run's last ``progress.json``, as ``: step 5500 of 100000 (6%), ...``, or
-    nothing (no such file yet, a damaged one, or a run not started)."""
+def _read_progress(run_dir: Path) -> dict[str, Any] | None:
+    """A run's last ``progress.json``, or None (none yet, or damaged)."""
     path = run_dir / PROGRESS_FILE
-    if state != "started" or not path.exists():
-        return ""
     try:
-        row = read_json(path)
-        return f": {progress_line(row)} (written {row['written']})"
-    except (VisrewardError, KeyError, TypeError):
-        return ""
+        row = read_json(path) if path.exists() else None
+        return row if isinstance(row, dict) and {"step", "steps", "steps_per_s", "left_s",
+                                                 "written"} <= set(row) else None
+    except VisrewardError:
+        return None
 
 
 def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
-    """The runs' states from the files alone, and the time left on the study's workers
-    (costed by the speed of its finished runs; a started run counts in full)."""
+    """The runs' states from the files alone, each started run's ``progress.json``, and the
+    time left on the study's workers (costed by the speed of its finished runs; a started
+    run by the training its progress says it has left, its test episodes not counted, or
+    in full when it has no progress yet)."""
     store = Store(Path(out))
     cfg = cfg or _stored_config(store)
     counts = {"done": 0, "extend": 0, "stale": 0, "started": 0, "failed": 0, "queued": 0}
     lines = []
     pairs = _run_states(store, cfg)
+    progress: dict[str, dict[str, Any]] = {}
     for spec, st in pairs:
         counts[st] += 1
+        row = _read_progress(store.run_dir(spec.slug)) if st == "started" else None
+        if row is not None:
+            progress[spec.slug] = row
         if st in ("started", "failed", "stale", "extend"):
-            lines.append(f"  {st:8s} {spec.slug}{_progress(store.run_dir(spec.slug), st)}")
+            said = "" if row is None else f": {progress_line(row)} (written {row['written']})"
+            lines.append(f"  {st:8s} {spec.slug}{said}")
     head = (
         f"{cfg.name}: {counts['done']} done, {counts['extend']} to continue, "
         f"{counts['stale']} stale, "
@@ -538,11 +543,15 @@ def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
         f"interrupted), {counts['failed']} failed, {counts['queued']} queued "
         f"of {sum(counts.values())} runs"
     )
-    left = [spec for spec, st in pairs if st != "done"]
-    if left:
+    left = [spec for spec, st in pairs if st != "done" and spec.slug not in progress]
+    if left or progress:
         meta = store.root / "study.json"
         workers = int(read_json(meta).get("workers") or cfg.workers)
         model = CostModel(cfg.eval_episodes, _results(store, pairs))
-        eta = format_left(time_left(model, left, workers=workers))
+        rest = time_left(model, left, workers=workers)
+        known = [row["left_s"] for row in progress.values()]
+        if rest is not None and None not in known:
+            rest += sum(known) / max(workers, 1)
+        eta = format_left(None if None in known else rest)
         head += f"; about {eta} left on {workers} worker(s)"
     return "\n".join([head, *lines])
