@@ -17,11 +17,14 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from visreward.agents.checkpoints import save_checkpoint
 from visreward.agents.episodes import run_test_episode
-from visreward.io import atomic_path, write_json_atomic
+from visreward.errors import VisrewardError
+from visreward.io import atomic_path, read_json, write_json_atomic
 from visreward.tasks import Task, episode_length, episode_success
 
 PROGRESS_FILE = "progress.json"
-"""A run folder's file of how far the run is (:class:`RunProgress`)."""
+"""A run folder's file of how far the run is (:class:`RunProgress`, :func:`read_progress`)."""
+PROGRESS_KEYS = ("step", "steps", "steps_per_s", "left_s", "written")
+"""What :meth:`RunProgress.write` writes there, and :func:`read_progress` needs."""
 CURVE_FIELDS = (
     "step",
     "success_rate",
@@ -401,3 +404,14 @@ class RunProgress(_Periodic):
             print(f"[run {time.strftime('%H:%M:%S')}] {self.label}: {progress_line(row)}",
                   flush=True)
         return row
+
+
+def read_progress(folder: Path) -> dict[str, Any] | None:
+    """A run folder's last ``progress.json`` (:class:`RunProgress`), or None when it has
+    none yet or a damaged one."""
+    path = folder / PROGRESS_FILE
+    try:
+        row = read_json(path) if path.exists() else None
+    except VisrewardError:
+        return None
+    return row if isinstance(row, dict) and set(PROGRESS_KEYS) <= set(row) else None

@@ -84,5 +84,3 @@ def time_left(
             return None
         total += max(s - elapsed, 0.0)
     return total / max(workers, 1)
-
-

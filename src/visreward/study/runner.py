@@ -14,7 +14,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from visreward.agents.callbacks import PROGRESS_FILE, format_left, progress_line
+from visreward.agents.callbacks import format_left, progress_line, read_progress
 from visreward.agents.spec import RunSpec
 from visreward.errors import VisrewardError
 from visreward.io import ensure_dir, read_json, remove_leftovers, write_json_atomic
@@ -506,17 +506,6 @@ def current_results(out: str | Path, cfg: StudyConfig | None = None) -> list[Pat
     return [store.run_dir(s.slug) / "result.json" for s, st in states if st == "done"]
 
 
-def _read_progress(run_dir: Path) -> dict[str, Any] | None:
-    """A run's last ``progress.json``, or None (none yet, or damaged)."""
-    path = run_dir / PROGRESS_FILE
-    try:
-        row = read_json(path) if path.exists() else None
-        return row if isinstance(row, dict) and {"step", "steps", "steps_per_s", "left_s",
-                                                 "written"} <= set(row) else None
-    except VisrewardError:
-        return None
-
-
 def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
     """The runs' states from the files alone, each started run's ``progress.json``, and the
     time left on the study's workers (costed by the speed of its finished runs; a started
@@ -530,7 +519,7 @@ def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
     progress: dict[str, dict[str, Any]] = {}
     for spec, st in pairs:
         counts[st] += 1
-        row = _read_progress(store.run_dir(spec.slug)) if st == "started" else None
+        row = read_progress(store.run_dir(spec.slug)) if st == "started" else None
         if row is not None:
             progress[spec.slug] = row
         if st in ("started", "failed", "stale", "extend"):
@@ -548,10 +537,10 @@ def study_status(out: str | Path, cfg: StudyConfig | None = None) -> str:
         meta = store.root / "study.json"
         workers = int(read_json(meta).get("workers") or cfg.workers)
         model = CostModel(cfg.eval_episodes, _results(store, pairs))
-        rest = time_left(model, left, workers=workers)
         known = [row["left_s"] for row in progress.values()]
-        if rest is not None and None not in known:
+        rest = None if None in known else time_left(model, left, workers=workers)
+        if rest is not None:
             rest += sum(known) / max(workers, 1)
-        eta = format_left(None if None in known else rest)
+        eta = format_left(rest)
         head += f"; about {eta} left on {workers} worker(s)"
     return "\n".join([head, *lines])
